@@ -33,6 +33,18 @@ pub struct TriadState {
 
 impl TriadState {
     /// The total bias at the current sample: turn-on + Gauss–Markov + random walk.
+    ///
+    /// ```
+    /// use nalgebra::Vector3;
+    /// let s = sins_imu::TriadState {
+    ///     scale_factor: Vector3::zeros(),
+    ///     turn_on_bias: Vector3::repeat(1e-3),
+    ///     gauss_markov: Vector3::new(1e-4, 0.0, 0.0),
+    ///     random_walk: Vector3::new(0.0, 2e-4, 0.0),
+    ///     saturated_samples: 0,
+    /// };
+    /// assert!((s.bias() - Vector3::new(1.1e-3, 1.2e-3, 1e-3)).norm() < 1e-18);
+    /// ```
     #[must_use]
     pub fn bias(&self) -> Vector3<f64> {
         self.turn_on_bias + self.gauss_markov + self.random_walk
@@ -232,6 +244,19 @@ pub struct DiscreteImu {
 
 impl DiscreteImu {
     /// Discretises the model for the sample interval `dt` (s, finite, `> 0`).
+    ///
+    /// ```
+    /// use nalgebra::Vector3;
+    /// use sins_imu::{DiscreteImu, GaussMarkov, ImuModel, TriadModel, units::Triad};
+    /// let gyro = TriadModel::builder(Triad::Gyro)
+    ///     .bias_instability(Some(GaussMarkov { sigma: Vector3::repeat(1e-4), tau: 100.0 }))
+    ///     .build()
+    ///     .unwrap();
+    /// let model = ImuModel::new(TriadModel::ideal(Triad::Accel), gyro).unwrap();
+    /// let d = DiscreteImu::new(&model, 0.01).unwrap();
+    /// assert!((d.gyro.gm_phi - (-1e-4f64).exp()).abs() < 1e-16);
+    /// assert!(DiscreteImu::new(&model, -0.01).is_err());
+    /// ```
     pub fn new(model: &ImuModel, dt: f64) -> Result<Self, ImuError> {
         Ok(Self {
             accel: DiscreteTriad::new(model.accel(), dt)?,

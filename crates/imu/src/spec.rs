@@ -287,6 +287,13 @@ impl SensorSpec {
     }
 
     /// The figures whose key has no entry in [`SensorSpec::sources`].
+    ///
+    /// ```
+    /// let s: sins_imu::SensorSpec = toml::from_str(
+    ///     "[gyro]\nrange_dps = 300\nquantum_dps = 0.07\n[sources]\n\"gyro.range_dps\" = \"datasheet\"",
+    /// ).unwrap();
+    /// assert_eq!(s.unsourced(), ["gyro.quantum_dps"]);
+    /// ```
     #[must_use]
     pub fn unsourced(&self) -> Vec<String> {
         let all = self

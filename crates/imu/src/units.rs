@@ -244,6 +244,12 @@ impl Quantity {
     }
 
     /// Every key accepted for this quantity in a triad.
+    ///
+    /// ```
+    /// use sins_imu::units::{Quantity, Triad};
+    /// assert_eq!(Quantity::Range.keys(Triad::Accel), ["range_m_s2", "range_g", "range_mg", "range_ug"]);
+    /// assert_eq!(Quantity::ScaleFactor.keys(Triad::Gyro)[0], "scale_factor");
+    /// ```
     #[must_use]
     pub fn keys(self, triad: Triad) -> Vec<String> {
         units(triad, self.dimension())

@@ -1,0 +1,119 @@
+//! Filter consistency: NEES and its χ² acceptance bounds (Bar-Shalom, Li and
+//! Kirubarajan 2001, ch. 5).
+//!
+//! For a consistent filter the normalised estimation error squared
+//! `ε = eᵀ P⁻¹ e` of an `n`-dimensional error is χ²(n); the average over `M`
+//! independent realisations, `ε̄`, satisfies `M ε̄ ~ χ²(M n)`, so its
+//! two-sided `1 − α` acceptance interval is
+//! `[χ²_{α/2}(M n) / M, χ²_{1−α/2}(M n) / M]` ([`nees_bounds`]). The same
+//! holds for the normalised innovation squared (NIS) with the measurement
+//! dimension.
+
+use nalgebra::{Cholesky, SMatrix, SVector};
+
+/// `eᵀ P⁻¹ e`, or `None` when `P` is not positive definite.
+///
+/// ```
+/// use nalgebra::{Matrix2, Vector2};
+/// let p = Matrix2::new(4.0, 0.0, 0.0, 1.0);
+/// assert_eq!(sins_ukf::consistency::nees(&Vector2::new(2.0, 1.0), &p), Some(2.0));
+/// ```
+#[must_use]
+pub fn nees<const N: usize>(e: &SVector<f64, N>, p: &SMatrix<f64, N, N>) -> Option<f64> {
+    let c = Cholesky::new(*p)?;
+    Some(e.dot(&c.solve(e)))
+}
+
+/// The standard normal quantile `Φ⁻¹(p)` for `0 < p < 1` (Acklam's rational
+/// approximation, relative error below 1.2e-9); `NaN` outside `(0, 1)`.
+///
+/// ```
+/// let z = sins_ukf::consistency::normal_quantile(0.975);
+/// assert!((z - 1.959_963_985).abs() < 1e-8);
+/// ```
+#[must_use]
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const DD: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    const P_LOW: f64 = 0.024_25;
+    if !(p > 0.0 && p < 1.0) {
+        return f64::NAN;
+    }
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((DD[0] * q + DD[1]) * q + DD[2]) * q + DD[3]) * q + 1.0)
+    };
+    if p < P_LOW {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p <= 1.0 - P_LOW {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    }
+}
+
+/// The `p` quantile of χ²(k) by the Wilson–Hilferty transformation,
+/// `k (1 − 2/(9k) + z_p √(2/(9k)))³`: accurate to about 0.1 % for `k ≥ 30`
+/// (the Monte Carlo sizes used here), less for few degrees of freedom.
+///
+/// ```
+/// // χ²_{0.975}(150) = 185.80
+/// let q = sins_ukf::consistency::chi2_quantile(0.975, 150.0);
+/// assert!((q - 185.80).abs() < 0.05);
+/// ```
+#[must_use]
+pub fn chi2_quantile(p: f64, k: f64) -> f64 {
+    let z = normal_quantile(p);
+    let h = 2.0 / (9.0 * k);
+    k * (1.0 - h + z * h.sqrt()).powi(3)
+}
+
+/// The two-sided `confidence` acceptance interval of the average NEES (or
+/// NIS) of `dof`-dimensional errors over `runs` independent realisations:
+/// `[χ²_{α/2}(runs·dof), χ²_{1−α/2}(runs·dof)] / runs`, `α = 1 − confidence`.
+///
+/// ```
+/// // 50 runs, 3-D position: [2.360, 3.716] (Bar-Shalom et al.'s table).
+/// let (lo, hi) = sins_ukf::consistency::nees_bounds(3, 50, 0.95);
+/// assert!((lo - 2.360).abs() < 2e-3 && (hi - 3.716).abs() < 2e-3);
+/// ```
+#[must_use]
+pub fn nees_bounds(dof: usize, runs: usize, confidence: f64) -> (f64, f64) {
+    let k = (dof * runs) as f64;
+    let a = 1.0 - confidence;
+    let m = runs as f64;
+    (
+        chi2_quantile(a / 2.0, k) / m,
+        chi2_quantile(1.0 - a / 2.0, k) / m,
+    )
+}

@@ -1,0 +1,164 @@
+//! The extended Kalman filter over the same models, for comparison.
+
+use nalgebra::SVector;
+
+use crate::common::{Cov, Diagnostics, Innovation, check_finite, factor, gain, symmetrize};
+use crate::error::{FilterError, Stage};
+use crate::manifold::Manifold;
+use crate::model::{Measurement, Process};
+
+/// An extended Kalman filter over the same [`Process`] and [`Measurement`]
+/// models as the UKF, using the Jacobians the models supply
+/// ([`Process::jacobian`], [`Measurement::jacobian`]; a missing one is a
+/// [`FilterError::Unsupported`]). It never differentiates numerically.
+///
+/// ```text
+/// predict:  x⁻ = f(x̂),  P⁻ = F P Fᵀ + Q
+/// update:   ẑ = h(x⁻),  S = H P⁻ Hᵀ + R,  K = P⁻ Hᵀ S⁻¹,
+///           x̂ = x⁻ ⊞ K ν,  P = P⁻ − K S Kᵀ,  P ← (P + Pᵀ)/2
+/// ```
+#[derive(Clone, Debug)]
+pub struct Ekf<X, const D: usize> {
+    x: X,
+    p: Cov<D>,
+    post_update: Option<fn(&mut X)>,
+    step: u64,
+    diag: Diagnostics,
+}
+
+impl<X: Manifold<D>, const D: usize> Ekf<X, D> {
+    /// A filter at `(x0, P0)`; `P0` must be finite and positive definite.
+    ///
+    /// ```
+    /// use nalgebra::{Matrix2, Vector2};
+    /// let f = sins_ukf::Ekf::new(Vector2::new(1.0, 2.0), Matrix2::identity()).unwrap();
+    /// assert_eq!(f.state()[1], 2.0);
+    /// assert!(sins_ukf::Ekf::new(Vector2::zeros(), -Matrix2::<f64>::identity()).is_err());
+    /// ```
+    pub fn new(x0: X, p0: Cov<D>) -> Result<Self, FilterError> {
+        let mut diag = Diagnostics::default();
+        factor(&p0, None, &mut diag, Stage::Init, 0, "initial covariance")?;
+        if !x0.is_finite() {
+            return Err(FilterError::NonFinite {
+                stage: Stage::Init,
+                step: 0,
+                what: "initial state",
+            });
+        }
+        Ok(Self {
+            x: x0,
+            p: p0,
+            post_update: None,
+            step: 0,
+            diag,
+        })
+    }
+
+    /// A hook called on the state after every update.
+    #[must_use]
+    pub fn with_post_update(mut self, hook: fn(&mut X)) -> Self {
+        self.post_update = Some(hook);
+        self
+    }
+
+    /// The current estimate.
+    #[must_use]
+    pub fn state(&self) -> &X {
+        &self.x
+    }
+    /// The current covariance.
+    #[must_use]
+    pub fn covariance(&self) -> &Cov<D> {
+        &self.p
+    }
+    /// The number of completed predictions.
+    #[must_use]
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+    /// The counters.
+    #[must_use]
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diag
+    }
+
+    /// The time update over `dt`. On error the estimate is unchanged.
+    pub fn predict<P: Process<X, D>>(&mut self, model: &P, dt: f64) -> Result<(), FilterError> {
+        let step = self.step + 1;
+        let stage = Stage::Predict;
+        let f = model
+            .jacobian(&self.x, dt)
+            .ok_or(FilterError::Unsupported {
+                stage,
+                step,
+                what: "the process model supplies no Jacobian",
+            })?;
+        let q = model.noise(&self.x, dt);
+        check_finite(&q, stage, step, "process noise")?;
+        let x = model.propagate(&self.x, dt);
+        let mut p = f * self.p * f.transpose() + q;
+        symmetrize(&mut p);
+        check_finite(&p, stage, step, "predicted covariance")?;
+        if !x.is_finite() {
+            return Err(FilterError::NonFinite {
+                stage,
+                step,
+                what: "predicted state",
+            });
+        }
+        self.x = x;
+        self.p = p;
+        self.step = step;
+        self.diag.predicts += 1;
+        Ok(())
+    }
+
+    /// The measurement update. On error the estimate is unchanged.
+    pub fn update<Mm, const M: usize>(
+        &mut self,
+        model: &Mm,
+        z: &SVector<f64, M>,
+    ) -> Result<Innovation<M>, FilterError>
+    where
+        Mm: Measurement<X, D, M>,
+    {
+        let step = self.step;
+        let stage = Stage::Update;
+        check_finite(z, stage, step, "measurement")?;
+        let h = model.jacobian(&self.x).ok_or(FilterError::Unsupported {
+            stage,
+            step,
+            what: "the measurement model supplies no Jacobian",
+        })?;
+        let r = model.noise(&self.x);
+        check_finite(&r, stage, step, "measurement noise")?;
+        let zhat = model.predict(&self.x);
+        check_finite(&zhat, stage, step, "predicted measurement")?;
+        let pht = self.p * h.transpose();
+        let s = h * pht + r;
+        let nu = z - zhat;
+        let (k, nis) = gain(&pht, &s, &nu, step)?;
+        let mut x = self.x.retract(&(k * nu));
+        let mut p = self.p - k * s * k.transpose();
+        symmetrize(&mut p);
+        check_finite(&p, stage, step, "updated covariance")?;
+        if let Some(hook) = self.post_update {
+            hook(&mut x);
+        }
+        if !x.is_finite() {
+            return Err(FilterError::NonFinite {
+                stage,
+                step,
+                what: "updated state",
+            });
+        }
+        self.x = x;
+        self.p = p;
+        self.diag.updates += 1;
+        Ok(Innovation {
+            residual: nu,
+            covariance: s,
+            nis,
+        })
+    }
+}

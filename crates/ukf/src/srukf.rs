@@ -1,0 +1,352 @@
+//! The square-root unscented Kalman filter (Van der Merwe and Wan 2001).
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::common::{Cov, Diagnostics, Innovation, Options, check_finite};
+use crate::error::{FilterError, Stage};
+use crate::linalg::{lower_from_buffer, rank_one, sqrt_psd, tria_in_place};
+use crate::manifold::Manifold;
+use crate::model::{Measurement, Process};
+use crate::sigma::SigmaSet;
+
+/// `x > 0` (false for NaN).
+fn positive(x: f64) -> bool {
+    x > 0.0
+}
+
+/// A square-root UKF: it carries the lower-triangular factor `S` of the
+/// covariance (`P = S Sᵀ`) instead of `P`, so `P` stays positive
+/// semi-definite by construction and no Cholesky factorisation of `P` is
+/// needed per step.
+///
+/// The same algorithm as [`crate::Ukf`] (same sigma points, redrawn for the
+/// update), with the covariance sums replaced by factor operations:
+///
+/// * predict: `S⁻ = tria([√W_c,i (χ'ᵢ − x⁻) for W_c,i ≥ 0, S_Q])`, then a
+///   Cholesky **downdate** by `√|W_c,i| (χ'ᵢ − x⁻)` for each negative weight;
+/// * update: `S_z` likewise from the measurement sigma points and `S_R`,
+///   `K = P_xz S_z⁻ᵀ S_z⁻¹` (two triangular solves), `x̂ = x⁻ ⊞ K ν`, and
+///   `S` downdated by each column of `K S_z`;
+///
+/// where `tria(A)` is the lower-triangular `L` with `L Lᵀ = A Aᵀ`
+/// (Householder LQ) and `S_Q`, `S_R` are square roots of the noise
+/// covariances (the diagonal square roots when they are diagonal, else their
+/// Cholesky factors). A downdate that would lose positive definiteness is a
+/// [`FilterError::NotPositiveDefinite`]. In exact arithmetic it equals the
+/// UKF; in floating point it agrees to round-off on well-conditioned
+/// problems (tested).
+#[derive(Clone, Debug)]
+pub struct SquareRootUkf<X, const D: usize> {
+    x: X,
+    s: Cov<D>,
+    set: SigmaSet<D>,
+    options: Options,
+    post_update: Option<fn(&mut X)>,
+    step: u64,
+    diag: Diagnostics,
+    offsets: Vec<SVector<f64, D>>,
+    points: Vec<X>,
+    zbuf: Vec<f64>,
+    abuf: Vec<f64>,
+}
+
+impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
+    /// A filter at `(x0, P0)`; `P0` must be finite and positive definite.
+    pub fn new(x0: X, p0: Cov<D>, set: SigmaSet<D>) -> Result<Self, FilterError> {
+        check_finite(&p0, Stage::Init, 0, "initial covariance")?;
+        let s = nalgebra::Cholesky::new(p0)
+            .ok_or(FilterError::NotPositiveDefinite {
+                stage: Stage::Init,
+                step: 0,
+                what: "initial covariance",
+            })?
+            .l();
+        Self::from_factor(x0, s, set)
+    }
+
+    /// A filter at `x0` with a given lower-triangular factor `S0` of `P0`
+    /// (positive diagonal).
+    pub fn from_factor(x0: X, s0: Cov<D>, set: SigmaSet<D>) -> Result<Self, FilterError> {
+        check_finite(&s0, Stage::Init, 0, "initial covariance factor")?;
+        let upper_zero = (0..D).all(|j| (0..j).all(|i| s0[(i, j)] == 0.0));
+        if (0..D).any(|i| !positive(s0[(i, i)])) || !upper_zero {
+            return Err(FilterError::NotPositiveDefinite {
+                stage: Stage::Init,
+                step: 0,
+                what: "initial covariance factor (it must be lower triangular with a positive diagonal)",
+            });
+        }
+        if !x0.is_finite() {
+            return Err(FilterError::NonFinite {
+                stage: Stage::Init,
+                step: 0,
+                what: "initial state",
+            });
+        }
+        let n = set.len();
+        Ok(Self {
+            points: vec![x0.clone(); n],
+            x: x0,
+            s: s0,
+            offsets: vec![SVector::zeros(); n],
+            abuf: vec![0.0; D * (n + D)],
+            set,
+            options: Options::default(),
+            post_update: None,
+            step: 0,
+            diag: Diagnostics::default(),
+            zbuf: Vec::new(),
+        })
+    }
+
+    /// The same filter with other [`Options`] (the jitter option does not
+    /// apply: there is no factorisation of `P` to retry).
+    #[must_use]
+    pub fn with_options(mut self, options: Options) -> Self {
+        self.options = options;
+        self
+    }
+
+    /// A hook called on the state after every update.
+    #[must_use]
+    pub fn with_post_update(mut self, hook: fn(&mut X)) -> Self {
+        self.post_update = Some(hook);
+        self
+    }
+
+    /// The current estimate.
+    #[must_use]
+    pub fn state(&self) -> &X {
+        &self.x
+    }
+    /// The lower-triangular factor `S`, `P = S Sᵀ`.
+    #[must_use]
+    pub fn sqrt_covariance(&self) -> &Cov<D> {
+        &self.s
+    }
+    /// The covariance `P = S Sᵀ`.
+    #[must_use]
+    pub fn covariance(&self) -> Cov<D> {
+        self.s * self.s.transpose()
+    }
+    /// The number of completed predictions.
+    #[must_use]
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+    /// The counters.
+    #[must_use]
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diag
+    }
+
+    /// The time update over `dt`. On error the estimate is unchanged.
+    pub fn predict<P: Process<X, D>>(&mut self, model: &P, dt: f64) -> Result<(), FilterError> {
+        let step = self.step + 1;
+        let stage = Stage::Predict;
+        self.set.offsets(&self.s, &mut self.offsets);
+        for (pt, d) in self.points.iter_mut().zip(&self.offsets) {
+            *pt = model.propagate(&self.x.retract(d), dt);
+            if !pt.is_finite() {
+                return Err(FilterError::NonFinite {
+                    stage,
+                    step,
+                    what: "propagated sigma point",
+                });
+            }
+        }
+        let reference = &self.points[0];
+        let mut acc = SVector::<f64, D>::zeros();
+        for (pt, w) in self.points.iter().zip(self.set.mean_weights()) {
+            acc += reference.local(pt) * *w;
+        }
+        let xm = reference.retract(&acc);
+        let q = model.noise(&self.x, dt);
+        check_finite(&q, stage, step, "process noise")?;
+        let sq = sqrt_psd(&q).ok_or(FilterError::NotPositiveDefinite {
+            stage,
+            step,
+            what: "process noise (it must be diagonal and ≥ 0, or positive definite)",
+        })?;
+        // Compound matrix [√W_c,i eᵢ (W_c,i ≥ 0) | S_Q], D rows.
+        let mut cols = 0;
+        for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
+            if *w >= 0.0 {
+                let e = xm.local(pt) * w.sqrt();
+                self.abuf[cols * D..(cols + 1) * D].copy_from_slice(e.as_slice());
+                cols += 1;
+            }
+        }
+        for j in 0..D {
+            self.abuf[cols * D..(cols + 1) * D].copy_from_slice(sq.column(j).as_slice());
+            cols += 1;
+        }
+        tria_in_place(&mut self.abuf[..cols * D], D, cols);
+        let mut s = lower_from_buffer::<D>(&self.abuf);
+        for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
+            if *w < 0.0 && !rank_one(&mut s, &(xm.local(pt) * (-w).sqrt()), true) {
+                return Err(FilterError::NotPositiveDefinite {
+                    stage,
+                    step,
+                    what: "predicted covariance (downdate for a negative weight)",
+                });
+            }
+        }
+        check_finite(&s, stage, step, "predicted covariance factor")?;
+        if !xm.is_finite() {
+            return Err(FilterError::NonFinite {
+                stage,
+                step,
+                what: "predicted state",
+            });
+        }
+        self.x = xm;
+        self.s = s;
+        self.step = step;
+        self.diag.predicts += 1;
+        Ok(())
+    }
+
+    /// The measurement update. On error the estimate is unchanged.
+    pub fn update<Mm, const M: usize>(
+        &mut self,
+        model: &Mm,
+        z: &SVector<f64, M>,
+    ) -> Result<Innovation<M>, FilterError>
+    where
+        Mm: Measurement<X, D, M>,
+    {
+        let step = self.step;
+        let stage = Stage::Update;
+        check_finite(z, stage, step, "measurement")?;
+        let r = model.noise(&self.x);
+        check_finite(&r, stage, step, "measurement noise")?;
+        let sr = sqrt_psd(&r).ok_or(FilterError::NotPositiveDefinite {
+            stage,
+            step,
+            what: "measurement noise",
+        })?;
+        let n = self.set.len();
+        let need = M * (n.max(D) + M);
+        if self.zbuf.len() < need + n * M {
+            self.zbuf.resize(need + n * M, 0.0);
+        }
+        let linear = if self.options.linear_shortcut {
+            model.linear()
+        } else {
+            None
+        };
+        let (zhat, sz, pxz) = match linear {
+            Some(h) => {
+                let zhat = model.predict(&self.x);
+                let a = h * self.s; // M × D
+                let buf = &mut self.zbuf[..M * (D + M)];
+                buf[..M * D].copy_from_slice(a.as_slice());
+                buf[M * D..].copy_from_slice(sr.as_slice());
+                tria_in_place(buf, M, D + M);
+                (zhat, lower_from_buffer::<M>(buf), self.s * a.transpose())
+            }
+            None => self.sigma_factor(model, &sr, step)?,
+        };
+        check_finite(&zhat, stage, step, "predicted measurement")?;
+        check_finite(&sz, stage, step, "innovation covariance factor")?;
+        let nu = z - zhat;
+        let not_pd = FilterError::NotPositiveDefinite {
+            stage,
+            step,
+            what: "innovation covariance",
+        };
+        if (0..M).any(|i| !positive(sz[(i, i)])) {
+            return Err(not_pd);
+        }
+        let y = sz
+            .solve_lower_triangular(&pxz.transpose())
+            .ok_or(not_pd.clone())?;
+        let kt = sz.tr_solve_lower_triangular(&y).ok_or(not_pd.clone())?;
+        let k = kt.transpose();
+        let w = sz.solve_lower_triangular(&nu).ok_or(not_pd)?;
+        let nis = w.norm_squared();
+        let mut x = self.x.retract(&(k * nu));
+        let u = k * sz;
+        let mut s = self.s;
+        for j in 0..M {
+            if !rank_one(&mut s, &u.column(j).into_owned(), true) {
+                return Err(FilterError::NotPositiveDefinite {
+                    stage,
+                    step,
+                    what: "updated covariance (downdate by K S_z)",
+                });
+            }
+        }
+        if let Some(hook) = self.post_update {
+            hook(&mut x);
+        }
+        if !x.is_finite() {
+            return Err(FilterError::NonFinite {
+                stage,
+                step,
+                what: "updated state",
+            });
+        }
+        self.x = x;
+        self.s = s;
+        self.diag.updates += 1;
+        self.diag.linear_updates += u64::from(linear.is_some());
+        Ok(Innovation {
+            residual: nu,
+            covariance: sz * sz.transpose(),
+            nis,
+        })
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn sigma_factor<Mm, const M: usize>(
+        &mut self,
+        model: &Mm,
+        sr: &SMatrix<f64, M, M>,
+        step: u64,
+    ) -> Result<(SVector<f64, M>, SMatrix<f64, M, M>, SMatrix<f64, D, M>), FilterError>
+    where
+        Mm: Measurement<X, D, M>,
+    {
+        self.set.offsets(&self.s, &mut self.offsets);
+        let n = self.set.len();
+        // zbuf layout: [compound M × (n + M) | n measurement vectors].
+        let (compound, zs) = self.zbuf.split_at_mut(M * (n.max(D) + M));
+        let mut zhat = SVector::<f64, M>::zeros();
+        for (i, (d, w)) in self.offsets.iter().zip(self.set.mean_weights()).enumerate() {
+            let zi = model.predict(&self.x.retract(d));
+            zs[i * M..(i + 1) * M].copy_from_slice(zi.as_slice());
+            zhat += zi * *w;
+        }
+        let mut cols = 0;
+        let mut pxz = SMatrix::<f64, D, M>::zeros();
+        for (i, (d, w)) in self.offsets.iter().zip(self.set.cov_weights()).enumerate() {
+            let e = SVector::<f64, M>::from_column_slice(&zs[i * M..(i + 1) * M]) - zhat;
+            pxz.ger(*w, d, &e, 1.0);
+            if *w >= 0.0 {
+                compound[cols * M..(cols + 1) * M].copy_from_slice((e * w.sqrt()).as_slice());
+                cols += 1;
+            }
+        }
+        for j in 0..M {
+            compound[cols * M..(cols + 1) * M].copy_from_slice(sr.column(j).as_slice());
+            cols += 1;
+        }
+        tria_in_place(&mut compound[..cols * M], M, cols);
+        let mut sz = lower_from_buffer::<M>(compound);
+        for (i, w) in self.set.cov_weights().iter().enumerate() {
+            if *w < 0.0 {
+                let e = SVector::<f64, M>::from_column_slice(&zs[i * M..(i + 1) * M]) - zhat;
+                if !rank_one(&mut sz, &(e * (-w).sqrt()), true) {
+                    return Err(FilterError::NotPositiveDefinite {
+                        stage: Stage::Update,
+                        step,
+                        what: "innovation covariance (downdate for a negative weight)",
+                    });
+                }
+            }
+        }
+        Ok((zhat, sz, pxz))
+    }
+}
