@@ -2,64 +2,51 @@
 
 use nalgebra::{Cholesky, SMatrix, SVector};
 
-/// Given `A` (`r × c`, column-major in `a`, `c ≥ r`), overwrites its first
-/// `r` columns with the lower-triangular `L` (positive diagonal) such that
-/// `L Lᵀ = A Aᵀ`, by Householder reflections from the right (an LQ
-/// factorisation; the orthogonal factor is discarded).
-pub(crate) fn tria_in_place(a: &mut [f64], r: usize, c: usize) {
-    debug_assert_eq!(a.len(), r * c);
-    debug_assert!(c >= r);
-    let at = |i: usize, j: usize| j * r + i;
-    for k in 0..r {
-        // Householder vector v on columns k..c of row k.
-        let norm = (k..c)
-            .map(|j| a[at(k, j)] * a[at(k, j)])
-            .sum::<f64>()
-            .sqrt();
+/// Triangularisation: given `Aᵀ` (`c × r`, column-major in `b`, `c ≥ r`;
+/// row `i` of `Aᵀ` is column `i` of `A`), finds the lower-triangular `L`
+/// (positive diagonal) with `L Lᵀ = A Aᵀ` as the transposed `R` factor of a
+/// Householder QR of `Aᵀ`, and returns it. Works in place on `b` (which is
+/// destroyed); every inner loop runs over a contiguous column of `b`.
+pub(crate) fn tria<const R: usize>(b: &mut [f64], c: usize) -> SMatrix<f64, R, R> {
+    debug_assert_eq!(b.len(), R * c);
+    debug_assert!(c >= R);
+    for k in 0..R {
+        let (left, right) = b.split_at_mut((k + 1) * c);
+        let col = &mut left[k * c + k..(k + 1) * c];
+        let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
         if norm == 0.0 {
             continue;
         }
-        let x0 = a[at(k, k)];
+        let x0 = col[0];
         let alpha = if x0 > 0.0 { -norm } else { norm };
-        // v = x − α e₀, stored in row k itself; vᵀv = 2 σ (σ − |x₀|) … computed directly.
-        a[at(k, k)] = x0 - alpha;
-        let vtv: f64 = (k..c).map(|j| a[at(k, j)] * a[at(k, j)]).sum();
-        if vtv == 0.0 {
-            a[at(k, k)] = alpha;
-            continue;
-        }
-        // Apply I − 2 v vᵀ / vᵀv to rows k+1..r from the right.
-        for i in k + 1..r {
-            let dot: f64 = (k..c).map(|j| a[at(i, j)] * a[at(k, j)]).sum();
-            let f = 2.0 * dot / vtv;
-            for j in k..c {
-                let vj = a[at(k, j)];
-                a[at(i, j)] -= f * vj;
+        col[0] = x0 - alpha; // v = x − α e₀ (stored in place)
+        let vtv: f64 = col.iter().map(|v| v * v).sum();
+        if vtv > 0.0 {
+            // Apply I − 2 v vᵀ/vᵀv to the columns on the right.
+            for other in right.chunks_exact_mut(c) {
+                let o = &mut other[k..];
+                let dot: f64 = o.iter().zip(col.iter()).map(|(a, v)| a * v).sum();
+                let f = 2.0 * dot / vtv;
+                for (a, v) in o.iter_mut().zip(col.iter()) {
+                    *a -= f * v;
+                }
             }
         }
-        // Row k becomes (α, 0, …, 0).
-        a[at(k, k)] = alpha;
-        for j in k + 1..c {
-            a[at(k, j)] = 0.0;
+        col[0] = alpha;
+    }
+    // R is the upper triangle of b's first R rows; L = Rᵀ, with the signs of
+    // its columns made positive (L D Dᵀ Lᵀ = L Lᵀ for D = diag(±1)).
+    let mut l = SMatrix::<f64, R, R>::zeros();
+    for j in 0..R {
+        for i in 0..=j {
+            l[(j, i)] = b[j * c + i];
         }
     }
-    // Positive diagonal: negate columns with a negative pivot (L D Dᵀ Lᵀ = L Lᵀ).
-    for k in 0..r {
-        if a[at(k, k)] < 0.0 {
-            for i in k..r {
-                a[at(i, k)] = -a[at(i, k)];
+    for k in 0..R {
+        if l[(k, k)] < 0.0 {
+            for i in k..R {
+                l[(i, k)] = -l[(i, k)];
             }
-        }
-    }
-}
-
-/// Copies the lower triangle of the first `D` columns of a column-major
-/// `D × c` buffer into a matrix.
-pub(crate) fn lower_from_buffer<const D: usize>(a: &[f64]) -> SMatrix<f64, D, D> {
-    let mut l = SMatrix::<f64, D, D>::zeros();
-    for j in 0..D {
-        for i in j..D {
-            l[(i, j)] = a[j * D + i];
         }
     }
     l
@@ -108,4 +95,74 @@ pub(crate) fn sqrt_psd<const D: usize>(q: &SMatrix<f64, D, D>) -> Option<SMatrix
         return Some(SMatrix::from_diagonal(&q.diagonal().map(f64::sqrt)));
     }
     Cholesky::new(*q).map(|c| c.l())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn a(r: usize, c: usize) -> Vec<f64> {
+        (0..r * c)
+            .map(|k| ((k * 31 % 17) as f64 - 8.0) / 3.0)
+            .collect()
+    }
+
+    #[test]
+    fn tria_gives_a_lower_factor_of_a_a_transpose() {
+        const R: usize = 5;
+        for c in [5, 7, 16] {
+            // b holds Aᵀ (c × R) column-major: b[j * c + i] = A[j, i].
+            let mut b = a(R, c);
+            let at = nalgebra::DMatrix::from_column_slice(c, R, &b);
+            let aat = at.transpose() * &at;
+            let l = tria::<R>(&mut b, c);
+            for i in 0..R {
+                assert!(l[(i, i)] > 0.0);
+                for j in i + 1..R {
+                    assert_eq!(l[(i, j)], 0.0);
+                }
+            }
+            let llt = l * l.transpose();
+            for i in 0..R {
+                for j in 0..R {
+                    assert!((llt[(i, j)] - aat[(i, j)]).abs() < 1e-12 * (1.0 + aat[(i, j)].abs()));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rank_one_updates_and_downdates() {
+        let m = SMatrix::<f64, 4, 4>::from_fn(|i, j| ((i * 4 + j) as f64).cos());
+        let p = m * m.transpose() + SMatrix::<f64, 4, 4>::identity();
+        let x = SVector::<f64, 4>::new(0.3, -0.2, 0.5, 0.1);
+        let mut l = Cholesky::new(p).unwrap().l();
+        assert!(rank_one(&mut l, &x, false));
+        assert!((l * l.transpose() - (p + x * x.transpose())).abs().max() < 1e-13);
+        assert!(rank_one(&mut l, &x, true));
+        assert!((l * l.transpose() - p).abs().max() < 1e-13);
+        // Downdating by more than is there fails.
+        let mut l = Cholesky::new(p).unwrap().l();
+        assert!(!rank_one(&mut l, &(x * 100.0), true));
+    }
+
+    #[test]
+    fn square_roots_of_noise() {
+        let q = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::<f64, 3>::new(4.0, 0.0, 9.0));
+        assert_eq!(
+            sqrt_psd(&q).unwrap().diagonal(),
+            SVector::<f64, 3>::new(2.0, 0.0, 3.0)
+        );
+        let mut bad = q;
+        bad[(1, 1)] = -1.0;
+        assert!(sqrt_psd(&bad).is_none());
+        let mut full = q;
+        full[(0, 2)] = 1.0;
+        full[(2, 0)] = 1.0;
+        // Singular and not diagonal: there is no Cholesky factor.
+        assert!(sqrt_psd(&full).is_none());
+        full[(1, 1)] = 1.0;
+        let s = sqrt_psd(&full).unwrap();
+        assert!((s * s.transpose() - full).abs().max() < 1e-14);
+    }
 }

@@ -4,7 +4,7 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::common::{Cov, Diagnostics, Innovation, Options, check_finite};
 use crate::error::{FilterError, Stage};
-use crate::linalg::{lower_from_buffer, rank_one, sqrt_psd, tria_in_place};
+use crate::linalg::{rank_one, sqrt_psd, tria};
 use crate::manifold::Manifold;
 use crate::model::{Measurement, Process};
 use crate::sigma::SigmaSet;
@@ -168,21 +168,27 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
             step,
             what: "process noise (it must be diagonal and ≥ 0, or positive definite)",
         })?;
-        // Compound matrix [√W_c,i eᵢ (W_c,i ≥ 0) | S_Q], D rows.
-        let mut cols = 0;
+        // The compound matrix A = [√W_c,i eᵢ (W_c,i ≥ 0) | S_Q] (D rows),
+        // stored transposed: one row of Aᵀ per column of A.
+        let cols = self.set.cov_weights().iter().filter(|w| **w >= 0.0).count() + D;
+        let bt = &mut self.abuf[..cols * D];
+        let mut row = 0;
         for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
             if *w >= 0.0 {
                 let e = xm.local(pt) * w.sqrt();
-                self.abuf[cols * D..(cols + 1) * D].copy_from_slice(e.as_slice());
-                cols += 1;
+                for (j, v) in e.iter().enumerate() {
+                    bt[j * cols + row] = *v;
+                }
+                row += 1;
             }
         }
-        for j in 0..D {
-            self.abuf[cols * D..(cols + 1) * D].copy_from_slice(sq.column(j).as_slice());
-            cols += 1;
+        for k in 0..D {
+            for j in 0..D {
+                bt[j * cols + row] = sq[(j, k)];
+            }
+            row += 1;
         }
-        tria_in_place(&mut self.abuf[..cols * D], D, cols);
-        let mut s = lower_from_buffer::<D>(&self.abuf);
+        let mut s = tria::<D>(bt, cols);
         for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
             if *w < 0.0 && !rank_one(&mut s, &(xm.local(pt) * (-w).sqrt()), true) {
                 return Err(FilterError::NotPositiveDefinite {
@@ -240,11 +246,18 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
             Some(h) => {
                 let zhat = model.predict(&self.x);
                 let a = h * self.s; // M × D
-                let buf = &mut self.zbuf[..M * (D + M)];
-                buf[..M * D].copy_from_slice(a.as_slice());
-                buf[M * D..].copy_from_slice(sr.as_slice());
-                tria_in_place(buf, M, D + M);
-                (zhat, lower_from_buffer::<M>(buf), self.s * a.transpose())
+                // Aᵀ of the compound [H S⁻ | S_R]: (D + M) × M.
+                let cols = D + M;
+                let bt = &mut self.zbuf[..M * cols];
+                for j in 0..M {
+                    for k in 0..D {
+                        bt[j * cols + k] = a[(j, k)];
+                    }
+                    for k in 0..M {
+                        bt[j * cols + D + k] = sr[(j, k)];
+                    }
+                }
+                (zhat, tria::<M>(bt, cols), self.s * a.transpose())
             }
             None => self.sigma_factor(model, &sr, step)?,
         };
@@ -319,22 +332,27 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
             zs[i * M..(i + 1) * M].copy_from_slice(zi.as_slice());
             zhat += zi * *w;
         }
-        let mut cols = 0;
+        let cols = self.set.cov_weights().iter().filter(|w| **w >= 0.0).count() + M;
+        let bt = &mut compound[..cols * M];
+        let mut row = 0;
         let mut pxz = SMatrix::<f64, D, M>::zeros();
         for (i, (d, w)) in self.offsets.iter().zip(self.set.cov_weights()).enumerate() {
             let e = SVector::<f64, M>::from_column_slice(&zs[i * M..(i + 1) * M]) - zhat;
             pxz.ger(*w, d, &e, 1.0);
             if *w >= 0.0 {
-                compound[cols * M..(cols + 1) * M].copy_from_slice((e * w.sqrt()).as_slice());
-                cols += 1;
+                for (j, v) in (e * w.sqrt()).iter().enumerate() {
+                    bt[j * cols + row] = *v;
+                }
+                row += 1;
             }
         }
-        for j in 0..M {
-            compound[cols * M..(cols + 1) * M].copy_from_slice(sr.column(j).as_slice());
-            cols += 1;
+        for k in 0..M {
+            for j in 0..M {
+                bt[j * cols + row] = sr[(j, k)];
+            }
+            row += 1;
         }
-        tria_in_place(&mut compound[..cols * M], M, cols);
-        let mut sz = lower_from_buffer::<M>(compound);
+        let mut sz = tria::<M>(bt, cols);
         for (i, w) in self.set.cov_weights().iter().enumerate() {
             if *w < 0.0 {
                 let e = SVector::<f64, M>::from_column_slice(&zs[i * M..(i + 1) * M]) - zhat;

@@ -3,7 +3,8 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::common::{
-    Cov, Diagnostics, Innovation, Options, check_finite, factor, gain, symmetrize,
+    Cov, Diagnostics, Innovation, Options, check_finite, factor, gain, ger, mirror_lower,
+    symmetrize, syr_lower,
 };
 use crate::error::{FilterError, Stage};
 use crate::manifold::Manifold;
@@ -180,10 +181,14 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
         let xm = reference.retract(&acc);
         let mut pm = model.noise(&self.x, dt);
         check_finite(&pm, stage, step, "process noise")?;
+        let q_upper = pm;
+        // Σ W_c e eᵀ on the lower triangle, then mirrored: P⁻ is symmetric
+        // by construction (Q is taken as given).
         for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
             let e = xm.local(pt);
-            pm.ger(*w, &e, &e, 1.0);
+            syr_lower(&mut pm, *w, &e);
         }
+        mirror_lower(&mut pm, &q_upper);
         check_finite(&pm, stage, step, "predicted covariance")?;
         if !xm.is_finite() {
             return Err(FilterError::NonFinite {
@@ -289,9 +294,10 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
         let mut pxz = SMatrix::<f64, D, M>::zeros();
         for (i, (d, w)) in self.offsets.iter().zip(self.set.cov_weights()).enumerate() {
             let e = SVector::<f64, M>::from_column_slice(&self.zbuf[i * M..(i + 1) * M]) - zhat;
-            s.ger(*w, &e, &e, 1.0);
-            pxz.ger(*w, d, &e, 1.0);
+            syr_lower(&mut s, *w, &e);
+            ger(&mut pxz, *w, d, &e);
         }
+        mirror_lower(&mut s, &r);
         Ok((zhat, s, pxz))
     }
 }
