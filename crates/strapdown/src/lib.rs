@@ -1,0 +1,55 @@
+//! Strapdown navigation models for the paper's experiments.
+//!
+//! | item | what | spec / paper |
+//! |---|---|---|
+//! | [`Trajectory`], [`Segment`] | truth from segments (constant `a^E` and `ω^b`; coning), in closed form; true specific force and rate | spec §2 |
+//! | [`Integrator`] | one step of the strapdown equations: the paper's (RK4 quaternion, Euler for the rest), Heun, full RK4 | spec §4, §7a |
+//! | [`integrate`] | plain strapdown integration of IMU samples (`filter = "none"`) | spec §7a |
+//! | [`StrapdownProcess`], [`ImuMeasurement`] | the 16- and 28-state process and measurement models, as `sins-ukf` models | eqs. (6), (8); spec §4 |
+//! | [`normalise_quaternion`] | the post-update hook of the additive quaternion | spec §5 step 3 |
+//!
+//! # Conventions
+//!
+//! Those of `sins-attitude`: navigation frame `E` non-rotating, flat, NED;
+//! body frame FRD; `q = Q_b^E` (Hamilton, scalar first) maps body to
+//! navigation, `x^E = C(q) x^b` by eq. (4); SI units. Gravity is a constant
+//! vector, by default [`GRAVITY_NED`] `= [0, 0, 9.80665]` m/s². The specific
+//! force (what accelerometers sense) is `f^b = C(q)ᵀ (a^E − g^E)`: a level
+//! body at rest reads `[0, 0, −9.80665]`.
+//!
+//! # The equations (eq. 6)
+//!
+//! ```text
+//! dr/dt = V
+//! dV/dt = C(q) a^b + g^E
+//! dq/dt = ½ Ω(ω^b) q
+//! da/dt, dω/dt, ds/dt, db/dt: driving noise only
+//! ```
+//!
+//! In the paper's filter the IMU outputs are **measurements** of the state
+//! components `a` (specific force) and `ω` (rate), eq. (6) for the ideal
+//! sensor model and eq. (8) for the real one. The process model integrates
+//! `(r, V, q)` over one step with `a, ω` held constant at their values at
+//! the start of the step; paper mode ([`Integrator::Paper`]) does
+//!
+//! ```text
+//! q_{k+1} = (I + A + A²/2 + A³/6 + A⁴/24) q_k,   A = ½ Ω(ω_k) dt
+//! V_{k+1} = V_k + (C(q_k) a_k + g) dt
+//! r_{k+1} = r_k + V_k dt
+//! ```
+//!
+//! and never normalises `q` inside the model; the filter normalises it after
+//! each update through [`normalise_quaternion`].
+
+mod filter;
+mod integrate;
+mod trajectory;
+
+pub use filter::{
+    A, BA, BW, ImuMeasurement, ProcessNoise, Q, R, SA, SW, State16, State28, StrapdownProcess, V,
+    W, imu_part, nav_state, normalise_quaternion, set_nav_state,
+};
+pub use integrate::{Integrator, NavState, integrate};
+pub use trajectory::{
+    BOUNDARY_TOLERANCE_S, GRAVITY_NED, Segment, Trajectory, TrajectoryError, TruthSample,
+};
