@@ -1,0 +1,548 @@
+//! The Monte Carlo runner (spec §7).
+
+use std::time::Instant;
+
+use nalgebra::{SMatrix, SVector, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use sins_attitude::error_angle;
+use sins_imu::{DiscreteImu, ImuState};
+use sins_strapdown::{
+    A, BA, BW, ImuMeasurement, NavState, Q, SA, SW, StrapdownProcess, W, nav_state,
+    normalise_quaternion, set_nav_state,
+};
+use sins_ukf::{
+    Cov, Ekf, FilterError, Innovation, Measurement, Options, Process, SigmaScheme, SigmaSet,
+    SquareRootUkf, Ukf, consistency,
+};
+
+use crate::error::RunError;
+use crate::scenario::{FilterKind, Scenario, SigmaChoice, TruthMode};
+
+/// Overrides of the scenario's Monte Carlo settings (command-line flags).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Realisations.
+    pub runs: Option<u64>,
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Threads (0: all cores).
+    pub threads: Option<u64>,
+}
+
+/// Hooks called while a Monte Carlo runs (progress bars, logs).
+pub trait Observer: Sync {
+    /// A realisation finished (`done` of `total` so far, in any order).
+    fn realisation_done(&self, _index: u64, _done: u64, _total: u64) {}
+}
+
+/// An observer that does nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Silent;
+impl Observer for Silent {}
+
+/// A realisation that was stopped.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Divergence {
+    /// Realisation index.
+    pub index: u64,
+    /// Filter step at which it failed.
+    pub step: u64,
+    /// Why (the filter's error).
+    pub reason: String,
+}
+
+/// One row of statistics over the realisations that did not diverge.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// Time, s.
+    pub t: f64,
+    /// 3-D position RMS, m.
+    pub rms_pos: f64,
+    /// Per-axis position RMS, m.
+    pub rms_pos_axis: [f64; 3],
+    /// Velocity RMS, m/s.
+    pub rms_vel: f64,
+    /// Attitude-error RMS, degrees.
+    pub rms_att_deg: f64,
+    /// Average position NEES (3 dof); NaN without a filter.
+    pub nees_pos: f64,
+    /// Average position-and-velocity NEES (6 dof); NaN without a filter.
+    pub nees_pos_vel: f64,
+}
+
+/// The result of a Monte Carlo.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MonteCarlo {
+    /// Realisations asked for.
+    pub runs: u64,
+    /// Seed used.
+    pub seed: u64,
+    /// Threads used.
+    pub threads: usize,
+    /// Filter steps per realisation.
+    pub steps: u64,
+    /// Statistics per recorded step (row 0 is `t_0`).
+    pub rows: Vec<Row>,
+    /// Realisations excluded from the statistics.
+    pub diverged: Vec<Divergence>,
+    /// Wall time of the whole Monte Carlo loop (truth, sensor, filter), s.
+    pub filter_wall_s: f64,
+    /// 95 % bounds of the average position NEES for the realisations kept.
+    pub nees_pos_bounds: (f64, f64),
+}
+
+impl MonteCarlo {
+    /// `filter_wall_s · 1e9 / (runs · steps)`.
+    #[must_use]
+    pub fn ns_per_step(&self) -> f64 {
+        self.filter_wall_s * 1e9 / (self.runs as f64 * self.steps as f64)
+    }
+}
+
+/// Values summed over realisations per row.
+const K: usize = 7; // ex², ey², ez², |ev|², att°², NEES pos, NEES pos+vel
+
+/// A deterministic per-realisation generator: ChaCha12 keyed by the
+/// scenario seed, on the stream numbered by the realisation index.
+#[must_use]
+pub fn realisation_rng(seed: u64, index: u64) -> ChaCha12Rng {
+    let mut r = ChaCha12Rng::seed_from_u64(seed);
+    r.set_stream(index);
+    r
+}
+
+/// Realisations per reduction group: the statistics are summed in this
+/// fixed grouping (in index order within and across groups), so the result
+/// is bit-identical for any thread count.
+const GROUP: u64 = 8;
+
+/// Runs the scenario's Monte Carlo.
+pub fn run(
+    sc: &Scenario,
+    opts: RunOptions,
+    observer: &dyn Observer,
+) -> Result<MonteCarlo, RunError> {
+    let runs = opts.runs.unwrap_or(sc.spec.runs).max(1);
+    let seed = opts.seed.unwrap_or(sc.spec.seed);
+    let threads = opts.threads.unwrap_or(sc.spec.threads) as usize;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| RunError::Threads(e.to_string()))?;
+    let nrows = (sc.steps / sc.decimation + 1) as usize;
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let start = Instant::now();
+    let groups: Vec<(Vec<f64>, u64, Vec<Divergence>)> = pool.install(|| {
+        (0..runs.div_ceil(GROUP))
+            .into_par_iter()
+            .map(|g| {
+                let mut sums = vec![0.0; nrows * K];
+                let mut ok = 0;
+                let mut div = Vec::new();
+                for index in g * GROUP..((g + 1) * GROUP).min(runs) {
+                    match realisation(sc, seed, index) {
+                        Ok(rows) => {
+                            for (s, v) in sums.iter_mut().zip(&rows) {
+                                *s += v;
+                            }
+                            ok += 1;
+                        }
+                        Err(d) => div.push(d),
+                    }
+                    let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    observer.realisation_done(index, n, runs);
+                }
+                (sums, ok, div)
+            })
+            .collect()
+    });
+    let filter_wall_s = start.elapsed().as_secs_f64();
+    let mut sums = vec![0.0; nrows * K];
+    let mut ok = 0;
+    let mut diverged = Vec::new();
+    for (s, o, d) in groups {
+        for (a, b) in sums.iter_mut().zip(&s) {
+            *a += b;
+        }
+        ok += o;
+        diverged.extend(d);
+    }
+    if ok == 0 {
+        let first = &diverged[0];
+        return Err(RunError::AllDiverged {
+            runs,
+            step: first.step,
+            reason: first.reason.clone(),
+        });
+    }
+    let m = ok as f64;
+    let rows = (0..nrows)
+        .map(|i| {
+            let s = &sums[i * K..(i + 1) * K];
+            Row {
+                t: (i as u64 * sc.decimation) as f64 * sc.dt,
+                rms_pos: ((s[0] + s[1] + s[2]) / m).sqrt(),
+                rms_pos_axis: [(s[0] / m).sqrt(), (s[1] / m).sqrt(), (s[2] / m).sqrt()],
+                rms_vel: (s[3] / m).sqrt(),
+                rms_att_deg: (s[4] / m).sqrt(),
+                nees_pos: s[5] / m,
+                nees_pos_vel: s[6] / m,
+            }
+        })
+        .collect();
+    Ok(MonteCarlo {
+        runs,
+        seed,
+        threads: pool.current_num_threads(),
+        steps: sc.steps,
+        rows,
+        diverged,
+        filter_wall_s,
+        nees_pos_bounds: consistency::nees_bounds(3, ok as usize, 0.95),
+    })
+}
+
+/// What the per-realisation loop needs from a filter.
+trait NavFilter<const N: usize> {
+    fn predict(&mut self, p: &StrapdownProcess, dt: f64) -> Result<(), FilterError>;
+    fn update(
+        &mut self,
+        m: &ImuMeasurement,
+        z: &SVector<f64, 6>,
+    ) -> Result<Innovation<6>, FilterError>;
+    fn state(&self) -> SVector<f64, N>;
+    fn covariance(&self) -> Cov<N>;
+}
+
+macro_rules! nav_filter {
+    ($t:ident) => {
+        impl<const N: usize> NavFilter<N> for $t<SVector<f64, N>, N>
+        where
+            StrapdownProcess: Process<SVector<f64, N>, N>,
+            ImuMeasurement: Measurement<SVector<f64, N>, N, 6>,
+        {
+            fn predict(&mut self, p: &StrapdownProcess, dt: f64) -> Result<(), FilterError> {
+                $t::predict(self, p, dt)
+            }
+            fn update(
+                &mut self,
+                m: &ImuMeasurement,
+                z: &SVector<f64, 6>,
+            ) -> Result<Innovation<6>, FilterError> {
+                $t::update(self, m, z)
+            }
+            fn state(&self) -> SVector<f64, N> {
+                *$t::state(self)
+            }
+            fn covariance(&self) -> Cov<N> {
+                $t::covariance(self).clone()
+            }
+        }
+    };
+}
+nav_filter!(Ukf);
+nav_filter!(SquareRootUkf);
+nav_filter!(Ekf);
+
+fn normal<R: Rng + ?Sized, const N: usize>(rng: &mut R) -> SVector<f64, N> {
+    SVector::from_fn(|_, _| StandardNormal.sample(rng))
+}
+
+fn sigma_set<const N: usize>(s: SigmaChoice) -> SigmaSet<N> {
+    let set = match s {
+        SigmaChoice::Merwe(m) => m.sigma_set::<N>(),
+        SigmaChoice::Julier(j) => j.sigma_set::<N>(),
+        SigmaChoice::Cubature => sins_ukf::Cubature.sigma_set::<N>(),
+        SigmaChoice::Simplex(x) => x.sigma_set::<N>(),
+    };
+    set.expect("validated with the scenario")
+}
+
+/// One realisation: the per-row sums of squared errors and NEES (K values
+/// per row), or how it diverged.
+///
+/// Draw order from the realisation's generator: the IMU's turn-on values
+/// (18 normals), then the initial-error vector (N normals, drawn even when
+/// `initial_error = "zero"`), then per sample the IMU noise (see
+/// `sins_imu::DiscreteImu::measure`).
+pub fn realisation(sc: &Scenario, seed: u64, index: u64) -> Result<Vec<f64>, Divergence> {
+    match sc.states {
+        28 => realisation_n::<28>(sc, seed, index),
+        _ => realisation_n::<16>(sc, seed, index),
+    }
+}
+
+fn realisation_n<const N: usize>(
+    sc: &Scenario,
+    seed: u64,
+    index: u64,
+) -> Result<Vec<f64>, Divergence>
+where
+    StrapdownProcess: Process<SVector<f64, N>, N>,
+    ImuMeasurement: Measurement<SVector<f64, N>, N, 6>,
+{
+    let mut rng = realisation_rng(seed, index);
+    let dt = sc.dt;
+    let imu = DiscreteImu::new(&sc.sensor, dt).expect("dt validated");
+    let mut imu_state = sc.sensor.realise(&mut rng);
+    let e0: SVector<f64, N> = normal(&mut rng);
+    let t0 = sc.trajectory.sample(0.0);
+    let (x0, p0) = initial::<N>(sc, &t0, &imu_state, &e0, &mut rng);
+    let process = StrapdownProcess {
+        integrator: sc.integrator,
+        gravity: sc.trajectory.gravity(),
+        noise: sc.process_noise,
+    };
+    let meas =
+        ImuMeasurement::from_densities(&sc.assumed_accel_density, &sc.assumed_gyro_density, dt);
+    let nrows = (sc.steps / sc.decimation + 1) as usize;
+    let mut out = vec![0.0; nrows * K];
+    let mut truth = NavState {
+        r: t0.r,
+        v: t0.v,
+        q: t0.q.into_inner(),
+    };
+    let exact_prev = (t0.f, t0.w);
+    let diverge = |step: u64, e: FilterError| Divergence {
+        index,
+        step,
+        reason: e.to_string(),
+    };
+    let opts = Options {
+        linear_shortcut: sc.linear_shortcut,
+        ..Options::default()
+    };
+    let mut filter: Box<dyn NavFilter<N>> = match sc.kind {
+        FilterKind::Ukf => Box::new(
+            Ukf::new(x0, p0, sigma_set::<N>(sc.sigma))
+                .map_err(|e| diverge(0, e))?
+                .with_options(opts)
+                .with_post_update(normalise_quaternion),
+        ),
+        FilterKind::SquareRootUkf => Box::new(
+            SquareRootUkf::new(x0, p0, sigma_set::<N>(sc.sigma))
+                .map_err(|e| diverge(0, e))?
+                .with_options(opts)
+                .with_post_update(normalise_quaternion),
+        ),
+        FilterKind::Ekf => Box::new(
+            Ekf::new(x0, p0)
+                .map_err(|e| diverge(0, e))?
+                .with_post_update(normalise_quaternion),
+        ),
+        FilterKind::None => {
+            return Ok(strapdown_only(sc, &imu, &mut imu_state, &x0, &mut rng));
+        }
+    };
+    record(
+        &mut out[..K],
+        &filter.state(),
+        Some(&filter.covariance()),
+        &truth,
+    );
+    let mut exact_prev = exact_prev;
+    for k in 1..=sc.steps {
+        let t = k as f64 * dt;
+        let s = sc.trajectory.sample(t);
+        truth = match sc.truth {
+            TruthMode::Analytic => NavState {
+                r: s.r,
+                v: s.v,
+                q: s.q.into_inner(),
+            },
+            TruthMode::SameDiscretisation => sc.integrator.step(
+                &truth,
+                &exact_prev.0,
+                &exact_prev.1,
+                &sc.trajectory.gravity(),
+                dt,
+            ),
+        };
+        exact_prev = (s.f, s.w);
+        let y = imu.measure(&mut imu_state, &s.f, &s.w, &mut rng);
+        let mut z = SVector::<f64, 6>::zeros();
+        z.fixed_rows_mut::<3>(0).copy_from(&y.f);
+        z.fixed_rows_mut::<3>(3).copy_from(&y.w);
+        filter.predict(&process, dt).map_err(|e| diverge(k, e))?;
+        filter.update(&meas, &z).map_err(|e| diverge(k, e))?;
+        if k % sc.decimation == 0 {
+            let row = (k / sc.decimation) as usize;
+            record(
+                &mut out[row * K..(row + 1) * K],
+                &filter.state(),
+                Some(&filter.covariance()),
+                &truth,
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// `filter = "none"` inside the Monte Carlo: plain strapdown from `x0`.
+fn strapdown_only<const N: usize>(
+    sc: &Scenario,
+    imu: &DiscreteImu,
+    imu_state: &mut ImuState,
+    x0: &SVector<f64, N>,
+    rng: &mut ChaCha12Rng,
+) -> Vec<f64> {
+    let nrows = (sc.steps / sc.decimation + 1) as usize;
+    let mut out = vec![0.0; nrows * K];
+    let g = sc.trajectory.gravity();
+    let mut nav = nav_state(x0);
+    let mut x = *x0;
+    let t0 = sc.trajectory.sample(0.0);
+    let mut truth = NavState {
+        r: t0.r,
+        v: t0.v,
+        q: t0.q.into_inner(),
+    };
+    record(&mut out[..K], &x, None, &truth);
+    let mut used = (
+        Vector3::new(x0[A], x0[A + 1], x0[A + 2]),
+        Vector3::new(x0[W], x0[W + 1], x0[W + 2]),
+    );
+    let mut exact_prev = (t0.f, t0.w);
+    for k in 1..=sc.steps {
+        nav = sc.integrator.step(&nav, &used.0, &used.1, &g, sc.dt);
+        let s = sc.trajectory.sample(k as f64 * sc.dt);
+        truth = match sc.truth {
+            TruthMode::Analytic => NavState {
+                r: s.r,
+                v: s.v,
+                q: s.q.into_inner(),
+            },
+            TruthMode::SameDiscretisation => {
+                sc.integrator
+                    .step(&truth, &exact_prev.0, &exact_prev.1, &g, sc.dt)
+            }
+        };
+        exact_prev = (s.f, s.w);
+        let y = imu.measure(imu_state, &s.f, &s.w, rng);
+        used = (y.f, y.w);
+        if k % sc.decimation == 0 {
+            set_nav_state(&mut x, &nav);
+            let row = (k / sc.decimation) as usize;
+            record(&mut out[row * K..(row + 1) * K], &x, None, &truth);
+        }
+    }
+    out
+}
+
+fn record<const N: usize>(
+    out: &mut [f64],
+    x: &SVector<f64, N>,
+    p: Option<&Cov<N>>,
+    truth: &NavState,
+) {
+    let est = nav_state(x);
+    let er = est.r - truth.r;
+    let ev = est.v - truth.v;
+    out[0] = er.x * er.x;
+    out[1] = er.y * er.y;
+    out[2] = er.z * er.z;
+    out[3] = ev.norm_squared();
+    out[4] = error_angle(&est.q, &truth.q).to_degrees().powi(2);
+    match p {
+        Some(p) => {
+            let prr = p.fixed_view::<3, 3>(0, 0).into_owned();
+            out[5] = consistency::nees(&er, &prr).unwrap_or(f64::NAN);
+            let mut e6 = SVector::<f64, 6>::zeros();
+            e6.fixed_rows_mut::<3>(0).copy_from(&er);
+            e6.fixed_rows_mut::<3>(3).copy_from(&ev);
+            let p6: SMatrix<f64, 6, 6> = p.fixed_view::<6, 6>(0, 0).into_owned();
+            out[6] = consistency::nees(&e6, &p6).unwrap_or(f64::NAN);
+        }
+        None => {
+            out[5] = f64::NAN;
+            out[6] = f64::NAN;
+        }
+    }
+}
+
+/// The initial estimate and covariance (spec §6).
+fn initial<const N: usize>(
+    sc: &Scenario,
+    t0: &sins_strapdown::TruthSample,
+    imu: &ImuState,
+    e: &SVector<f64, N>,
+    rng: &mut ChaCha12Rng,
+) -> (SVector<f64, N>, Cov<N>) {
+    let is = &sc.initial_sigma;
+    let mut x = SVector::<f64, N>::zeros();
+    set_nav_state(
+        &mut x,
+        &NavState {
+            r: t0.r,
+            v: t0.v,
+            q: t0.q.into_inner(),
+        },
+    );
+    x.fixed_rows_mut::<3>(A).copy_from(&t0.f);
+    x.fixed_rows_mut::<3>(W).copy_from(&t0.w);
+    let mut sd = SVector::<f64, N>::zeros();
+    let groups = [
+        (0, 3, is.position_m),
+        (3, 3, is.velocity_mps),
+        (Q, 4, is.quaternion),
+        (A, 3, is.specific_force_mps2),
+        (W, 3, is.rate_rad_s),
+    ];
+    for (start, len, v) in groups {
+        for i in start..start + len {
+            sd[i] = v;
+        }
+    }
+    if sc.random_initial_error {
+        for i in 0..16 {
+            x[i] += sd[i] * e[i];
+        }
+    }
+    if N >= 28 {
+        let acc = sc.sensor.accel();
+        let gyr = sc.sensor.gyro();
+        let spreads = [
+            (
+                SA,
+                acc.scale_factor_sigma(),
+                is.accel_scale_factor,
+                imu.accel.scale_factor,
+            ),
+            (
+                SW,
+                gyr.scale_factor_sigma(),
+                is.gyro_scale_factor,
+                imu.gyro.scale_factor,
+            ),
+            (
+                BA,
+                acc.bias_sigma(),
+                is.accel_bias_mps2,
+                imu.accel.turn_on_bias,
+            ),
+            (
+                BW,
+                gyr.bias_sigma(),
+                is.gyro_bias_rad_s,
+                imu.gyro.turn_on_bias,
+            ),
+        ];
+        for (start, spread, cal, truth) in spreads {
+            for i in 0..3 {
+                if sc.calibrated {
+                    sd[start + i] = cal;
+                    let xi: f64 = StandardNormal.sample(rng);
+                    x[start + i] = truth[i] + cal * xi;
+                } else {
+                    sd[start + i] = if spread[i] > 0.0 { spread[i] } else { cal };
+                    x[start + i] = 0.0;
+                }
+            }
+        }
+    }
+    normalise_quaternion(&mut x);
+    (x, Cov::from_diagonal(&sd.map(|s| s * s)))
+}

@@ -1,0 +1,264 @@
+//! Scenarios and the Monte Carlo runner on small cases.
+
+use std::path::Path;
+
+use sins_experiment::{RunOptions, Scenario, ScenarioError, Silent, run};
+
+fn scenario(text: &str) -> Scenario {
+    Scenario::from_text(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn problems(text: &str) -> Vec<String> {
+    match Scenario::from_text(text, Path::new("test.toml")) {
+        Err(ScenarioError::Invalid { problems, .. }) => problems,
+        Err(e) => vec![e.to_string()],
+        Ok(_) => vec![],
+    }
+}
+
+const SMALL: &str = r#"
+name = "small"
+duration_s = 2.0
+runs = 12
+[sensor]
+errors = "real"
+[sensor.gyro]
+bias_sigma_dps = 0.015
+"#;
+
+#[test]
+fn results_are_bit_identical_for_any_thread_count() {
+    let sc = scenario(SMALL);
+    let one = run(
+        &sc,
+        RunOptions {
+            threads: Some(1),
+            ..RunOptions::default()
+        },
+        &Silent,
+    )
+    .unwrap();
+    let two = run(
+        &sc,
+        RunOptions {
+            threads: Some(2),
+            ..RunOptions::default()
+        },
+        &Silent,
+    )
+    .unwrap();
+    assert_eq!(one.threads, 1);
+    assert_eq!(two.threads, 2);
+    assert_eq!(one.rows, two.rows);
+    // A different seed gives different numbers.
+    let other = run(
+        &sc,
+        RunOptions {
+            seed: Some(99),
+            threads: Some(2),
+            ..RunOptions::default()
+        },
+        &Silent,
+    )
+    .unwrap();
+    assert_ne!(one.rows.last(), other.rows.last());
+}
+
+#[test]
+fn every_filter_kind_and_state_size_runs() {
+    for (kind, states) in [
+        ("ukf", 16),
+        ("ukf", 28),
+        ("srukf", 16),
+        ("srukf", 28),
+        ("ekf", 16),
+        ("ekf", 28),
+        ("none", 16),
+    ] {
+        let sc = scenario(&format!(
+            "{SMALL}\n[filter]\nkind = \"{kind}\"\nstates = {states}\n"
+        ));
+        let mc = run(
+            &sc,
+            RunOptions {
+                runs: Some(3),
+                ..RunOptions::default()
+            },
+            &Silent,
+        )
+        .unwrap();
+        let last = mc.rows.last().unwrap();
+        assert_eq!(mc.rows.len(), 201);
+        assert!(mc.diverged.is_empty(), "{kind}/{states}: {:?}", mc.diverged);
+        assert!(
+            last.rms_pos.is_finite() && last.rms_pos > 0.0,
+            "{kind}/{states}"
+        );
+        assert_eq!(last.nees_pos.is_nan(), kind == "none");
+    }
+}
+
+#[test]
+fn ukf_and_square_root_ukf_agree_on_the_paper_model() {
+    let a = scenario(SMALL);
+    let b = scenario(&format!("{SMALL}\n[filter]\nkind = \"srukf\"\n"));
+    let ma = run(&a, RunOptions::default(), &Silent).unwrap();
+    let mb = run(&b, RunOptions::default(), &Silent).unwrap();
+    for (ra, rb) in ma.rows.iter().zip(&mb.rows) {
+        assert!(
+            (ra.rms_pos - rb.rms_pos).abs() <= 1e-6 * (1e-3 + ra.rms_pos),
+            "{ra:?} vs {rb:?}"
+        );
+    }
+}
+
+#[test]
+fn plain_strapdown_on_an_ideal_imu_has_the_integrators_bias() {
+    // filter = "none", perfect IMU, zero initial error: every realisation has
+    // the position error −½ a t dt exactly (spec §7a).
+    let sc = scenario(
+        r#"
+        duration_s = 3.0
+        dt_s = 0.01
+        runs = 2
+        [sensor]
+        preset = "ideal"
+        [filter]
+        kind = "none"
+        initial_error = "zero"
+        "#,
+    );
+    let mc = run(&sc, RunOptions::default(), &Silent).unwrap();
+    for r in &mc.rows {
+        let expect = 0.5 * 20.0 * r.t * 0.01;
+        assert!(
+            (r.rms_pos_axis[0] - expect).abs() < 1e-9 * (1.0 + r.t * r.t),
+            "{r:?}"
+        );
+        assert!(r.rms_pos_axis[1] == 0.0 && r.rms_att_deg < 1e-12);
+    }
+    // With the truth made by the same discretisation, nothing is left.
+    let same = scenario(
+        r#"
+        duration_s = 3.0
+        runs = 2
+        [trajectory]
+        truth = "same_discretisation"
+        [sensor]
+        preset = "ideal"
+        [filter]
+        kind = "none"
+        initial_error = "zero"
+        "#,
+    );
+    let mc = run(&same, RunOptions::default(), &Silent).unwrap();
+    assert!(mc.rows.iter().all(|r| r.rms_pos == 0.0 && r.rms_vel == 0.0));
+}
+
+#[test]
+fn bad_scenarios_name_every_problem_with_its_key() {
+    let p = problems(
+        r#"
+        dt_s = 0.0
+        runs = 0
+        [trajectory]
+        truth = "exact"
+        initial_quaternion = [1.0, 0.0, 0.0, 0.5]
+        [sensor]
+        preset = "nope"
+        errors = "some"
+        [filter]
+        kind = "kalman"
+        states = 20
+        integrator = "euler"
+        [filter.process_noise]
+        rate = -1.0
+        [filter.initial_sigma]
+        position_m = 0.0
+        "#,
+    );
+    let keys: Vec<&str> = p.iter().map(|s| s.split(':').next().unwrap()).collect();
+    for k in [
+        "dt_s",
+        "runs",
+        "trajectory.truth",
+        "trajectory.initial_quaternion",
+        "sensor.errors",
+        "sensor.preset",
+        "filter.kind",
+        "filter.states",
+        "filter.integrator",
+        "filter.process_noise.rate",
+        "filter.initial_sigma.position_m",
+    ] {
+        assert!(keys.contains(&k), "no problem reported for {k}: {p:#?}");
+    }
+    // Duration shorter than dt; non-finite numbers; zero assumed noise.
+    assert_eq!(
+        problems("dt_s = 0.1\nduration_s = 0.05"),
+        ["duration_s: must be at least dt_s = 0.1, got 0.05"]
+    );
+    assert_eq!(problems("dt_s = nan"), ["dt_s: must be finite, got NaN"]);
+    assert!(problems("[sensor]\npreset = \"ideal\"")[0].starts_with("filter.assumed_noise.accel"));
+    assert!(problems("[sensor]\npreset = \"ideal\"\n[filter]\nkind = \"none\"").is_empty());
+    assert!(
+        problems("[sensor.gyro]\nnoise_density_dps_rthz = -1")[0]
+            .starts_with("sensor.gyro.noise_density_dps_rthz")
+    );
+    // Unknown keys and wrong types are parse errors that name the key.
+    let e = Scenario::from_text("[filter]\nstate = 16", Path::new("x.toml")).unwrap_err();
+    assert!(e.to_string().contains("unknown field `state`"), "{e}");
+    let e = Scenario::from_text("[filter]\nstates = \"16\"", Path::new("x.toml")).unwrap_err();
+    assert!(e.to_string().contains("filter.states"), "{e}");
+}
+
+#[test]
+fn base_inheritance_and_its_errors() {
+    let dir = std::env::temp_dir().join(format!("sins-base-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("base.toml"),
+        "runs = 7\nduration_s = 1.0\n[filter]\nstates = 28\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("child.toml"),
+        "base = \"base.toml\"\nname = \"child\"\n[filter]\nkind = \"srukf\"\n",
+    )
+    .unwrap();
+    let sc = Scenario::from_file(&dir.join("child.toml")).unwrap();
+    assert_eq!(
+        (sc.spec.runs, sc.states, sc.spec.filter.kind.as_str()),
+        (7, 28, "srukf")
+    );
+    std::fs::write(dir.join("loop.toml"), "base = \"loop.toml\"\n").unwrap();
+    let e = Scenario::from_file(&dir.join("loop.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("inherits from itself"), "{e}");
+    std::fs::write(dir.join("orphan.toml"), "base = \"missing.toml\"\n").unwrap();
+    let e = Scenario::from_file(&dir.join("orphan.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing.toml"), "{e}");
+    // `check` output is accepted back and resolves to the same scenario.
+    let text = sc.spec.to_toml();
+    let back = Scenario::from_text(&text, Path::new("resolved.toml")).unwrap();
+    assert_eq!(back.spec, sc.spec);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_shipped_paper_scenarios_are_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper");
+    for f in [
+        "base.toml",
+        "fig1.toml",
+        "mismatch.toml",
+        "fig2.toml",
+        "fig2-calibrated.toml",
+    ] {
+        let sc = Scenario::from_file(&dir.join(f)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(sc.steps, 6000, "{f}");
+    }
+}
