@@ -10,7 +10,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sins_experiment::{Observer, RunOptions, Scenario, output, run};
+use sins_experiment::table::Table;
+use sins_experiment::{Observer, RunOptions, Scenario, logs, output, run};
 
 #[derive(Parser)]
 #[command(
@@ -50,6 +51,138 @@ enum Command {
         /// The scenario file.
         scenario: PathBuf,
     },
+    /// One realisation's truth and sensor output, no filter: DIR/truth.csv, DIR/imu.csv.
+    Simulate {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed (overrides the file).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Which realisation (the same data `run` gives realisation K).
+        #[arg(long, default_value_t = 0)]
+        realization: u64,
+    },
+    /// The scenario's filter (or plain strapdown for filter = "none") over a
+    /// recorded IMU log: DIR/nav.csv, and DIR/errors.csv with --truth.
+    Navigate {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The IMU log (t,fx,fy,fz,wx,wy,wz).
+        #[arg(long)]
+        imu: PathBuf,
+        /// The truth (t,x,y,z,vx,vy,vz,q0..q3,fx..wz[,sax..bwz]); its first row is t_0.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Overlapping Allan deviation of each IMU column: DIR/adev.csv, and the
+    /// noise figures N, B, K read off it.
+    Allan {
+        /// The IMU log.
+        imu: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn load(path: &std::path::Path) -> Result<Scenario, ExitCode> {
+    Scenario::from_file(path).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
+}
+
+fn table(path: &std::path::Path) -> Result<Table, ExitCode> {
+    Table::read(path).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
+}
+
+fn write(path: &std::path::Path, text: &str) -> Result<(), ExitCode> {
+    output::write_atomic(path, text.as_bytes()).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::FAILURE
+    })
+}
+
+fn simulate_cmd(
+    scenario: &std::path::Path,
+    out: &std::path::Path,
+    seed: Option<u64>,
+    k: u64,
+) -> Result<(), ExitCode> {
+    let sc = load(scenario)?;
+    let seed = seed.unwrap_or(sc.spec.seed);
+    let (truth, imu) = logs::simulate(&sc, seed, k);
+    write(&out.join("truth.csv"), &truth)?;
+    write(&out.join("imu.csv"), &imu)?;
+    println!(
+        "{}: realisation {k} (seed {seed}): {} samples at dt = {} s",
+        sc.name(),
+        sc.steps,
+        sc.dt
+    );
+    Ok(())
+}
+
+fn navigate_cmd(
+    scenario: &std::path::Path,
+    imu: &std::path::Path,
+    truth: Option<&std::path::Path>,
+    out: &std::path::Path,
+) -> Result<(), ExitCode> {
+    let sc = load(scenario)?;
+    let imu = table(imu)?;
+    let truth = truth.map(table).transpose()?;
+    let nav = logs::navigate(&sc, &imu, truth.as_ref()).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })?;
+    write(&out.join("nav.csv"), &nav.nav)?;
+    if let Some(e) = &nav.errors {
+        write(&out.join("errors.csv"), e)?;
+    }
+    if let Some((step, reason)) = nav.failure {
+        eprintln!(
+            "error: the filter diverged at step {step}: {reason}; the files hold the rows up to the last good step"
+        );
+        return Err(ExitCode::FAILURE);
+    }
+    Ok(())
+}
+
+fn allan_cmd(imu: &std::path::Path, out: &std::path::Path) -> Result<(), ExitCode> {
+    let t = table(imu)?;
+    let (csv, figures) = logs::allan(&t).map_err(|e| {
+        eprintln!("error: {}: {e}", imu.display());
+        ExitCode::from(2)
+    })?;
+    write(&out.join("adev.csv"), &csv)?;
+    let opt = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| format!("{x:.4e}"));
+    println!(
+        "axis  N (units/√Hz at τ = 1 s)  B (min σ / 0.664)  at τ (s)  K (units/√s at τ = 3 s)"
+    );
+    for (name, f) in figures {
+        println!(
+            "{name:<5} {:<27} {:<18.4e} {:<9.3} {}",
+            opt(f.white),
+            f.bias_instability,
+            f.bias_instability_tau,
+            opt(f.random_walk)
+        );
+    }
+    Ok(())
+}
+
+fn done(r: Result<(), ExitCode>) -> ExitCode {
+    r.err().unwrap_or(ExitCode::SUCCESS)
 }
 
 struct Bar(ProgressBar);
@@ -69,6 +202,19 @@ fn main() -> ExitCode {
         }
     };
     match cli.command {
+        Command::Simulate {
+            scenario,
+            out,
+            seed,
+            realization,
+        } => done(simulate_cmd(&scenario, &out, seed, realization)),
+        Command::Navigate {
+            scenario,
+            imu,
+            truth,
+            out,
+        } => done(navigate_cmd(&scenario, &imu, truth.as_deref(), &out)),
+        Command::Allan { imu, out } => done(allan_cmd(&imu, &out)),
         Command::Check { scenario } => match Scenario::from_file(&scenario) {
             Ok(sc) => {
                 for w in &sc.warnings {

@@ -192,3 +192,219 @@ fn bad_input_exits_2_with_a_message_and_writes_nothing() {
         Some(0)
     );
 }
+
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|c| {
+                    if c.is_empty() {
+                        f64::NAN
+                    } else {
+                        c.parse().unwrap()
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+fn col(h: &[String], name: &str) -> usize {
+    h.iter().position(|c| c == name).unwrap()
+}
+
+#[test]
+fn simulate_then_navigate_without_a_filter_has_the_closed_form_error() {
+    // Constant acceleration, perfect IMU: the paper integrator's position
+    // error is exactly −½ a t dt; a constant rate gives attitude error at
+    // round-off.
+    let d = tmp("nav");
+    let sc = write(
+        &d,
+        "s.toml",
+        "duration_s = 5.0\ndt_s = 0.01\n[sensor]\npreset = \"ideal\"\n[filter]\nkind = \"none\"\n\
+         [trajectory]\nsegments = [{ kind = \"constant\", duration_s = 5.0, accel_mps2 = [20.0, 0.0, 0.0], rate_dps = [0.0, 0.0, 3.0] }]\n",
+    );
+    let o = d.join("o");
+    let s = sins()
+        .args([
+            "simulate",
+            sc.to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    let (th, truth) = read_csv(&o.join("truth.csv"));
+    assert_eq!(
+        th[..17].join(","),
+        "t,x,y,z,vx,vy,vz,q0,q1,q2,q3,fx,fy,fz,wx,wy,wz"
+    );
+    assert_eq!(truth.len(), 501);
+    let (ih, imu) = read_csv(&o.join("imu.csv"));
+    assert_eq!(ih.join(","), "t,fx,fy,fz,wx,wy,wz");
+    assert_eq!(imu.len(), 500);
+    assert_eq!(imu[0][0], 0.01);
+    let n = sins()
+        .args([
+            "navigate",
+            sc.to_str().unwrap(),
+            "--imu",
+            o.join("imu.csv").to_str().unwrap(),
+            "--truth",
+            o.join("truth.csv").to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(n.status.success(), "{}", String::from_utf8_lossy(&n.stderr));
+    let (eh, errors) = read_csv(&o.join("errors.csv"));
+    assert_eq!(eh.join(","), "t,ex,ey,ez,evx,evy,evz,eatt_deg");
+    assert_eq!(errors.len(), 501);
+    let (ex, eatt) = (col(&eh, "ex"), col(&eh, "eatt_deg"));
+    for r in &errors {
+        let t = r[0];
+        // The truth rotates, so the error rotates with it: compare the norm.
+        let e = (r[ex] * r[ex] + r[ex + 1] * r[ex + 1] + r[ex + 2] * r[ex + 2]).sqrt();
+        let expect = 0.5 * 20.0 * t * 0.01;
+        assert!(
+            (e - expect).abs() < 1e-6 * (1.0 + t * t),
+            "t {t}: |e| {e} vs {expect}"
+        );
+        assert!(r[eatt] < 1e-10, "attitude error {} deg", r[eatt]);
+    }
+    let (nh, nav) = read_csv(&o.join("nav.csv"));
+    assert_eq!(
+        nh.join(","),
+        "t,x,y,z,vx,vy,vz,q0,q1,q2,q3,sx,sy,sz,svx,svy,svz"
+    );
+    assert_eq!(nav[0][0], 0.0);
+}
+
+#[test]
+fn simulated_noise_has_the_stated_standard_deviation() {
+    let d = tmp("noise");
+    let sc = write(
+        &d,
+        "s.toml",
+        "duration_s = 50.0\ndt_s = 0.01\n[sensor]\npreset = \"adis16354\"\n",
+    );
+    let o = d.join("o");
+    assert!(
+        sins()
+            .args([
+                "simulate",
+                sc.to_str().unwrap(),
+                "--out",
+                o.to_str().unwrap()
+            ])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let (_, truth) = read_csv(&o.join("truth.csv"));
+    let (_, imu) = read_csv(&o.join("imu.csv"));
+    // σ_d = N/√dt: 0.26 mg/√Hz and 0.05 °/s/√Hz at 100 Hz; 5000 samples:
+    // a sample standard deviation within 4 standard errors (σ/√(2n)).
+    let expect = [0.26e-3 * 9.80665 / 0.1, 0.05f64.to_radians() / 0.1];
+    for (c, sigma) in [
+        (1, expect[0]),
+        (2, expect[0]),
+        (4, expect[1]),
+        (6, expect[1]),
+    ] {
+        let e: Vec<f64> = imu
+            .iter()
+            .zip(&truth[1..])
+            .map(|(m, t)| m[c] - t[10 + c])
+            .collect();
+        let n = e.len() as f64;
+        let m = e.iter().sum::<f64>() / n;
+        let sd = (e.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        assert!(
+            (sd / sigma - 1.0).abs() < 4.0 / (2.0 * n).sqrt(),
+            "column {c}: {sd} vs {sigma}"
+        );
+    }
+    // allan reads N back from the same log (within the scatter of 50 s of data).
+    let a = sins()
+        .args([
+            "allan",
+            o.join("imu.csv").to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(a.status.success());
+    let (ah, adev) = read_csv(&o.join("adev.csv"));
+    assert_eq!(ah.join(","), "tau,fx,fy,fz,wx,wy,wz");
+    assert_eq!(adev[0][0], 0.01);
+    assert!(String::from_utf8_lossy(&a.stdout).contains("wx"));
+}
+
+#[test]
+fn bad_csv_input_exits_2_naming_the_file_and_line() {
+    let d = tmp("csv");
+    let sc = write(&d, "s.toml", "[filter]\nkind = \"none\"\n");
+    let cases = [
+        ("empty.csv", "", "empty"),
+        (
+            "missing.csv",
+            "t,fx,fy,fz,wx,wy\n0.01,0,0,0,0,0\n0.02,0,0,0,0,0\n",
+            "missing column `wz`",
+        ),
+        (
+            "short.csv",
+            "t,fx,fy,fz,wx,wy,wz\n0.01,0,0,0,0,0,0\n0.02,0,0\n",
+            "line 3",
+        ),
+        (
+            "text.csv",
+            "t,fx,fy,fz,wx,wy,wz\n0.01,0,0,zero,0,0,0\n",
+            "`zero` is not a number",
+        ),
+        (
+            "uniform.csv",
+            "t,fx,fy,fz,wx,wy,wz\n0.01,0,0,0,0,0,0\n0.02,0,0,0,0,0,0\n0.04,0,0,0,0,0,0\n",
+            "non-uniform",
+        ),
+        (
+            "order.csv",
+            "t,fx,fy,fz,wx,wy,wz\n0.02,0,0,0,0,0,0\n0.01,0,0,0,0,0,0\n0.02,0,0,0,0,0,0\n",
+            "does not increase",
+        ),
+    ];
+    for (name, text, msg) in cases {
+        let p = write(&d, name, text);
+        let o = d.join(format!("out-{name}"));
+        for args in [
+            vec![
+                "navigate",
+                sc.to_str().unwrap(),
+                "--imu",
+                p.to_str().unwrap(),
+                "--out",
+                o.to_str().unwrap(),
+            ],
+            vec!["allan", p.to_str().unwrap(), "--out", o.to_str().unwrap()],
+        ] {
+            let out = sins().args(&args).output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+            assert!(err.contains(msg) && err.contains(name), "{args:?}: {err}");
+            assert!(!o.exists());
+        }
+    }
+}

@@ -20,10 +20,12 @@
 //!   a temporary name and renamed.
 
 mod error;
+pub mod logs;
 pub mod output;
 mod run;
 mod scenario;
 pub mod spec;
+pub mod table;
 
 pub use error::{RunError, ScenarioError};
 pub use run::{

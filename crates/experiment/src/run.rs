@@ -3,7 +3,7 @@
 use std::time::Instant;
 
 use nalgebra::{SMatrix, SVector, Vector3};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
@@ -103,7 +103,7 @@ impl MonteCarlo {
 }
 
 /// Values summed over realisations per row.
-const K: usize = 7; // ex², ey², ez², |ev|², att°², NEES pos, NEES pos+vel
+pub(crate) const K: usize = 7; // ex², ey², ez², |ev|², att°², NEES pos, NEES pos+vel
 
 /// A deterministic per-realisation generator: ChaCha12 keyed by the
 /// scenario seed, on the stream numbered by the realisation index.
@@ -206,7 +206,7 @@ pub fn run(
 }
 
 /// What the per-realisation loop needs from a filter.
-trait NavFilter<const N: usize> {
+pub(crate) trait NavFilter<const N: usize> {
     fn predict(&mut self, p: &StrapdownProcess, dt: f64) -> Result<(), FilterError>;
     fn update(
         &mut self,
@@ -247,8 +247,32 @@ nav_filter!(Ukf);
 nav_filter!(SquareRootUkf);
 nav_filter!(Ekf);
 
-fn normal<R: Rng + ?Sized, const N: usize>(rng: &mut R) -> SVector<f64, N> {
-    SVector::from_fn(|_, _| StandardNormal.sample(rng))
+/// The start of realisation `index`: its generator after the draws made
+/// before the first sample, the IMU's turn-on state, the initial-error
+/// normals (28, of which a 16-state filter uses the first 16) and the
+/// calibration-residual normals (12).
+///
+/// Draw order: the IMU's turn-on values (18 normals, see
+/// `sins_imu::ImuModel::realise`), 28 initial-error normals, 12
+/// calibration normals — all drawn whatever the settings, so that the
+/// sample noise that follows is the same stream for `run`, `simulate` and
+/// every filter configuration.
+pub(crate) struct Start {
+    pub rng: ChaCha12Rng,
+    pub imu: ImuState,
+    pub e0: [f64; 28],
+    pub cal: [f64; 12],
+}
+
+pub(crate) fn start(sc: &Scenario, seed: u64, index: u64) -> Start {
+    let mut rng = realisation_rng(seed, index);
+    let imu = sc.sensor.realise(&mut rng);
+    let mut e0 = [0.0; 28];
+    let mut cal = [0.0; 12];
+    for v in e0.iter_mut().chain(cal.iter_mut()) {
+        *v = StandardNormal.sample(&mut rng);
+    }
+    Start { rng, imu, e0, cal }
 }
 
 fn sigma_set<const N: usize>(s: SigmaChoice) -> SigmaSet<N> {
@@ -264,9 +288,7 @@ fn sigma_set<const N: usize>(s: SigmaChoice) -> SigmaSet<N> {
 /// One realisation: the per-row sums of squared errors and NEES (K values
 /// per row), or how it diverged.
 ///
-/// Draw order from the realisation's generator: the IMU's turn-on values
-/// (18 normals), then the initial-error vector (N normals, drawn even when
-/// `initial_error = "zero"`), then per sample the IMU noise (see
+/// Draws: see [`Start`]; then per sample the IMU noise (see
 /// `sins_imu::DiscreteImu::measure`).
 pub fn realisation(sc: &Scenario, seed: u64, index: u64) -> Result<Vec<f64>, Divergence> {
     match sc.states {
@@ -284,13 +306,18 @@ where
     StrapdownProcess: Process<SVector<f64, N>, N>,
     ImuMeasurement: Measurement<SVector<f64, N>, N, 6>,
 {
-    let mut rng = realisation_rng(seed, index);
+    let Start {
+        mut rng,
+        imu: mut imu_state,
+        e0,
+        cal,
+    } = start(sc, seed, index);
     let dt = sc.dt;
     let imu = DiscreteImu::new(&sc.sensor, dt).expect("dt validated");
-    let mut imu_state = sc.sensor.realise(&mut rng);
-    let e0: SVector<f64, N> = normal(&mut rng);
     let t0 = sc.trajectory.sample(0.0);
-    let (x0, p0) = initial::<N>(sc, &t0, &imu_state, &e0, &mut rng);
+    let e0 = SVector::<f64, N>::from_column_slice(&e0[..N]);
+    let random = sc.random_initial_error.unwrap_or(true);
+    let (x0, p0) = initial::<N>(sc, &t0, &imu_state, &e0, &cal, random);
     let process = StrapdownProcess {
         integrator: sc.integrator,
         gravity: sc.trajectory.gravity(),
@@ -311,31 +338,9 @@ where
         step,
         reason: e.to_string(),
     };
-    let opts = Options {
-        linear_shortcut: sc.linear_shortcut,
-        ..Options::default()
-    };
-    let mut filter: Box<dyn NavFilter<N>> = match sc.kind {
-        FilterKind::Ukf => Box::new(
-            Ukf::new(x0, p0, sigma_set::<N>(sc.sigma))
-                .map_err(|e| diverge(0, e))?
-                .with_options(opts)
-                .with_post_update(normalise_quaternion),
-        ),
-        FilterKind::SquareRootUkf => Box::new(
-            SquareRootUkf::new(x0, p0, sigma_set::<N>(sc.sigma))
-                .map_err(|e| diverge(0, e))?
-                .with_options(opts)
-                .with_post_update(normalise_quaternion),
-        ),
-        FilterKind::Ekf => Box::new(
-            Ekf::new(x0, p0)
-                .map_err(|e| diverge(0, e))?
-                .with_post_update(normalise_quaternion),
-        ),
-        FilterKind::None => {
-            return Ok(strapdown_only(sc, &imu, &mut imu_state, &x0, &mut rng));
-        }
+    let mut filter = match build_filter::<N>(sc, x0, p0) {
+        Some(f) => f.map_err(|e| diverge(0, e))?,
+        None => return Ok(strapdown_only(sc, &imu, &mut imu_state, &x0, &mut rng)),
     };
     record(
         &mut out[..K],
@@ -379,6 +384,39 @@ where
         }
     }
     Ok(out)
+}
+
+/// The scenario's filter at `(x0, P0)`, or `None` for `filter = "none"`.
+#[allow(clippy::type_complexity)]
+pub(crate) fn build_filter<const N: usize>(
+    sc: &Scenario,
+    x0: SVector<f64, N>,
+    p0: Cov<N>,
+) -> Option<Result<Box<dyn NavFilter<N>>, FilterError>>
+where
+    StrapdownProcess: Process<SVector<f64, N>, N>,
+    ImuMeasurement: Measurement<SVector<f64, N>, N, 6>,
+{
+    let opts = Options {
+        linear_shortcut: sc.linear_shortcut,
+        ..Options::default()
+    };
+    let f: Result<Box<dyn NavFilter<N>>, FilterError> = match sc.kind {
+        FilterKind::Ukf => Ukf::new(x0, p0, sigma_set::<N>(sc.sigma)).map(|f| {
+            Box::new(f.with_options(opts).with_post_update(normalise_quaternion))
+                as Box<dyn NavFilter<N>>
+        }),
+        FilterKind::SquareRootUkf => {
+            SquareRootUkf::new(x0, p0, sigma_set::<N>(sc.sigma)).map(|f| {
+                Box::new(f.with_options(opts).with_post_update(normalise_quaternion))
+                    as Box<dyn NavFilter<N>>
+            })
+        }
+        FilterKind::Ekf => Ekf::new(x0, p0)
+            .map(|f| Box::new(f.with_post_update(normalise_quaternion)) as Box<dyn NavFilter<N>>),
+        FilterKind::None => return None,
+    };
+    Some(f)
 }
 
 /// `filter = "none"` inside the Monte Carlo: plain strapdown from `x0`.
@@ -432,7 +470,7 @@ fn strapdown_only<const N: usize>(
     out
 }
 
-fn record<const N: usize>(
+pub(crate) fn record<const N: usize>(
     out: &mut [f64],
     x: &SVector<f64, N>,
     p: Option<&Cov<N>>,
@@ -464,12 +502,13 @@ fn record<const N: usize>(
 }
 
 /// The initial estimate and covariance (spec §6).
-fn initial<const N: usize>(
+pub(crate) fn initial<const N: usize>(
     sc: &Scenario,
     t0: &sins_strapdown::TruthSample,
     imu: &ImuState,
     e: &SVector<f64, N>,
-    rng: &mut ChaCha12Rng,
+    cal_normals: &[f64; 12],
+    random: bool,
 ) -> (SVector<f64, N>, Cov<N>) {
     let is = &sc.initial_sigma;
     let mut x = SVector::<f64, N>::zeros();
@@ -496,7 +535,7 @@ fn initial<const N: usize>(
             sd[i] = v;
         }
     }
-    if sc.random_initial_error {
+    if random {
         for i in 0..16 {
             x[i] += sd[i] * e[i];
         }
@@ -530,12 +569,11 @@ fn initial<const N: usize>(
                 imu.gyro.turn_on_bias,
             ),
         ];
-        for (start, spread, cal, truth) in spreads {
+        for (g, (start, spread, cal, truth)) in spreads.into_iter().enumerate() {
             for i in 0..3 {
                 if sc.calibrated {
                     sd[start + i] = cal;
-                    let xi: f64 = StandardNormal.sample(rng);
-                    x[start + i] = truth[i] + cal * xi;
+                    x[start + i] = truth[i] + cal * cal_normals[3 * g + i];
                 } else {
                     sd[start + i] = if spread[i] > 0.0 { spread[i] } else { cal };
                     x[start + i] = 0.0;

@@ -86,8 +86,10 @@ pub struct Scenario {
     pub process_noise: ProcessNoise,
     /// Initial standard deviations (SI).
     pub initial_sigma: InitialSigmaSpec,
-    /// Whether `x̂₀` is perturbed by `N(0, P₀)`.
-    pub random_initial_error: bool,
+    /// Whether `x̂₀` is perturbed by `N(0, P₀)`: `Some(true)` / `Some(false)`
+    /// as the file says, `None` for `"auto"` (random in `run`, zero in
+    /// `navigate`).
+    pub random_initial_error: Option<bool>,
     /// Whether a 28-state filter starts from calibrated sensor errors.
     pub calibrated: bool,
     /// Accelerometer noise density the filter assumes, m/s²/√Hz.
@@ -338,13 +340,14 @@ impl Scenario {
             );
         }
         let random_initial_error = match f.initial_error.as_str() {
-            "random" => true,
-            "zero" => false,
+            "random" => Some(true),
+            "zero" => Some(false),
+            "auto" => None,
             other => {
                 p.push(format!(
-                    "filter.initial_error: unknown `{other}`; expected \"random\" or \"zero\""
+                    "filter.initial_error: unknown `{other}`; expected \"auto\", \"random\" or \"zero\""
                 ));
-                true
+                None
             }
         };
         let calibrated = match f.initial_sensor_errors.as_str() {

@@ -1,0 +1,195 @@
+//! Numeric CSV tables: one header line, comma-separated numbers, columns
+//! found by header name (extra columns anywhere are allowed).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A problem with an input CSV file, naming the file and the line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{}: {message}", path.display(), line.map(|l| format!(", line {l}")).unwrap_or_default())]
+pub struct TableError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line, when the problem has one.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// A parsed numeric table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    path: PathBuf,
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Reads a file.
+    pub fn read(path: &Path) -> Result<Self, TableError> {
+        let text = std::fs::read_to_string(path).map_err(|e| TableError {
+            path: path.to_owned(),
+            line: None,
+            message: e.to_string(),
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses text (`path` is only for messages).
+    pub fn parse(text: &str, path: &Path) -> Result<Self, TableError> {
+        let err = |line: Option<usize>, message: String| TableError {
+            path: path.to_owned(),
+            line,
+            message,
+        };
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty());
+        let Some((_, head)) = lines.next() else {
+            return Err(err(
+                None,
+                "the file is empty (a header line is needed)".into(),
+            ));
+        };
+        let header: Vec<String> = head.split(',').map(|s| s.trim().to_owned()).collect();
+        let mut rows = Vec::new();
+        for (i, l) in lines {
+            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+            if cells.len() < header.len() {
+                return Err(err(
+                    Some(i + 1),
+                    format!(
+                        "{} values, the header has {} columns",
+                        cells.len(),
+                        header.len()
+                    ),
+                ));
+            }
+            let mut row = Vec::with_capacity(header.len());
+            for (c, name) in cells.iter().zip(&header) {
+                let v: f64 = c.parse().map_err(|_| {
+                    err(
+                        Some(i + 1),
+                        format!("column `{name}`: `{c}` is not a number"),
+                    )
+                })?;
+                if !v.is_finite() {
+                    return Err(err(
+                        Some(i + 1),
+                        format!("column `{name}`: {v} is not finite"),
+                    ));
+                }
+                row.push(v);
+            }
+            rows.push(row);
+        }
+        if rows.is_empty() {
+            return Err(err(None, "no data rows after the header".into()));
+        }
+        Ok(Self {
+            path: path.to_owned(),
+            header,
+            rows,
+        })
+    }
+
+    /// Number of data rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Whether there are no rows (never, for a parsed table).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    /// Whether a column exists.
+    #[must_use]
+    pub fn has(&self, name: &str) -> bool {
+        self.header.iter().any(|h| h == name)
+    }
+
+    /// The values of named columns, row by row; an error names the missing
+    /// column.
+    pub fn columns(&self, names: &[&str]) -> Result<Vec<Vec<f64>>, TableError> {
+        let idx: Vec<usize> = names
+            .iter()
+            .map(|n| {
+                self.header
+                    .iter()
+                    .position(|h| h == n)
+                    .ok_or_else(|| TableError {
+                        path: self.path.clone(),
+                        line: Some(1),
+                        message: format!(
+                            "missing column `{n}` (the header has: {})",
+                            self.header.join(",")
+                        ),
+                    })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(self
+            .rows
+            .iter()
+            .map(|r| idx.iter().map(|&i| r[i]).collect())
+            .collect())
+    }
+
+    /// The sample interval of the `t` column: `(t_last − t_first)/(rows − 1)`,
+    /// with every interval within 1e-9 relative of it.
+    pub fn uniform_dt(&self) -> Result<f64, TableError> {
+        let t: Vec<f64> = self.columns(&["t"])?.into_iter().map(|r| r[0]).collect();
+        let err = |line: usize, message: String| TableError {
+            path: self.path.clone(),
+            line: Some(line),
+            message,
+        };
+        if t.len() < 2 {
+            return Err(err(
+                2,
+                "at least two rows are needed to know the sample interval".into(),
+            ));
+        }
+        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+        for (k, w) in t.windows(2).enumerate() {
+            let d = w[1] - w[0];
+            if d <= 0.0 {
+                return Err(err(
+                    k + 3,
+                    format!("time {} does not increase (previous {})", w[1], w[0]),
+                ));
+            }
+            if ((d - dt) / dt).abs() > 1e-9 {
+                return Err(err(
+                    k + 3,
+                    format!(
+                        "non-uniform time column: interval {d} differs from the mean interval {dt}"
+                    ),
+                ));
+            }
+        }
+        Ok(dt)
+    }
+}
+
+/// Formats rows as CSV with a header; numbers round-trip f64.
+#[must_use]
+pub fn to_csv(header: &[&str], rows: impl IntoIterator<Item = Vec<f64>>) -> String {
+    let mut s = header.join(",");
+    s.push('\n');
+    for r in rows {
+        for (i, v) in r.iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            if v.is_finite() {
+                let _ = write!(s, "{v:e}");
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
