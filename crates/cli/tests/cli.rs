@@ -408,3 +408,31 @@ fn bad_csv_input_exits_2_naming_the_file_and_line() {
         }
     }
 }
+
+#[test]
+fn a_diverging_navigation_keeps_the_good_rows_and_exits_1() {
+    let d = tmp("diverge");
+    let sc = write(&d, "s.toml", "[filter]\ninitial_error = \"zero\"\n");
+    let imu = write(
+        &d,
+        "imu.csv",
+        "t,fx,fy,fz,wx,wy,wz\n0.01,20,0,-9.8,0,0,0\n0.02,1e300,0,-9.8,0,0,1e300\n0.03,20,0,-9.8,0,0,0\n0.04,20,0,-9.8,0,0,0\n",
+    );
+    let o = d.join("o");
+    let out = sins()
+        .args([
+            "navigate",
+            sc.to_str().unwrap(),
+            "--imu",
+            imu.to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("diverged at step 3"), "{err}");
+    let (_, nav) = read_csv(&o.join("nav.csv"));
+    assert_eq!(nav.len(), 3); // t_0, t_1, t_2
+}
