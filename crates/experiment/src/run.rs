@@ -32,10 +32,52 @@ pub struct RunOptions {
     pub threads: Option<u64>,
 }
 
-/// Hooks called while a Monte Carlo runs (progress bars, logs).
+/// One recorded step of one realisation, as it enters the statistics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRecord {
+    /// Realisation index.
+    pub index: u64,
+    /// Time, s.
+    pub t: f64,
+    /// Squared position error per axis, m².
+    pub pos_err_sq: [f64; 3],
+    /// Squared velocity error, (m/s)².
+    pub vel_err_sq: f64,
+    /// Squared attitude-error angle, deg².
+    pub att_err_deg_sq: f64,
+    /// Position NEES (NaN without a filter).
+    pub nees_pos: f64,
+    /// Position-and-velocity NEES (NaN without a filter).
+    pub nees_pos_vel: f64,
+}
+
+/// Hooks called while a Monte Carlo runs (progress bars, per-step records,
+/// metrics). They may be called from several threads at once, in any order
+/// of realisations; within one realisation, steps come in order.
 pub trait Observer: Sync {
     /// A realisation finished (`done` of `total` so far, in any order).
     fn realisation_done(&self, _index: u64, _done: u64, _total: u64) {}
+    /// Whether [`Observer::step`] should be called (default `false`, which
+    /// keeps the per-step loop free of calls).
+    fn wants_steps(&self) -> bool {
+        false
+    }
+    /// One recorded step of one realisation.
+    fn step(&self, _record: &StepRecord) {}
+}
+
+fn observe(observer: &dyn Observer, index: u64, t: f64, v: &[f64]) {
+    if observer.wants_steps() {
+        observer.step(&StepRecord {
+            index,
+            t,
+            pos_err_sq: [v[0], v[1], v[2]],
+            vel_err_sq: v[3],
+            att_err_deg_sq: v[4],
+            nees_pos: v[5],
+            nees_pos_vel: v[6],
+        });
+    }
 }
 
 /// An observer that does nothing.
@@ -143,7 +185,7 @@ pub fn run(
                 let mut ok = 0;
                 let mut div = Vec::new();
                 for index in g * GROUP..((g + 1) * GROUP).min(runs) {
-                    match realisation(sc, seed, index) {
+                    match realisation_observed(sc, seed, index, observer) {
                         Ok(rows) => {
                             for (s, v) in sums.iter_mut().zip(&rows) {
                                 *s += v;
@@ -291,9 +333,19 @@ fn sigma_set<const N: usize>(s: SigmaChoice) -> SigmaSet<N> {
 /// Draws: see [`Start`]; then per sample the IMU noise (see
 /// `sins_imu::DiscreteImu::measure`).
 pub fn realisation(sc: &Scenario, seed: u64, index: u64) -> Result<Vec<f64>, Divergence> {
+    realisation_observed(sc, seed, index, &Silent)
+}
+
+/// [`realisation`] with an observer for its per-step records.
+pub fn realisation_observed(
+    sc: &Scenario,
+    seed: u64,
+    index: u64,
+    observer: &dyn Observer,
+) -> Result<Vec<f64>, Divergence> {
     match sc.states {
-        28 => realisation_n::<28>(sc, seed, index),
-        _ => realisation_n::<16>(sc, seed, index),
+        28 => realisation_n::<28>(sc, seed, index, observer),
+        _ => realisation_n::<16>(sc, seed, index, observer),
     }
 }
 
@@ -301,6 +353,7 @@ fn realisation_n<const N: usize>(
     sc: &Scenario,
     seed: u64,
     index: u64,
+    observer: &dyn Observer,
 ) -> Result<Vec<f64>, Divergence>
 where
     StrapdownProcess: Process<SVector<f64, N>, N>,
@@ -340,7 +393,17 @@ where
     };
     let mut filter = match build_filter::<N>(sc, x0, p0) {
         Some(f) => f.map_err(|e| diverge(0, e))?,
-        None => return Ok(strapdown_only(sc, &imu, &mut imu_state, &x0, &mut rng)),
+        None => {
+            return Ok(strapdown_only(
+                sc,
+                &imu,
+                &mut imu_state,
+                &x0,
+                &mut rng,
+                index,
+                observer,
+            ));
+        }
     };
     record(
         &mut out[..K],
@@ -348,6 +411,7 @@ where
         Some(&filter.covariance()),
         &truth,
     );
+    observe(observer, index, 0.0, &out[..K]);
     let mut exact_prev = exact_prev;
     for k in 1..=sc.steps {
         let t = k as f64 * dt;
@@ -381,6 +445,7 @@ where
                 Some(&filter.covariance()),
                 &truth,
             );
+            observe(observer, index, t, &out[row * K..(row + 1) * K]);
         }
     }
     Ok(out)
@@ -426,6 +491,8 @@ fn strapdown_only<const N: usize>(
     imu_state: &mut ImuState,
     x0: &SVector<f64, N>,
     rng: &mut ChaCha12Rng,
+    index: u64,
+    observer: &dyn Observer,
 ) -> Vec<f64> {
     let nrows = (sc.steps / sc.decimation + 1) as usize;
     let mut out = vec![0.0; nrows * K];
@@ -439,6 +506,7 @@ fn strapdown_only<const N: usize>(
         q: t0.q.into_inner(),
     };
     record(&mut out[..K], &x, None, &truth);
+    observe(observer, index, 0.0, &out[..K]);
     let mut used = (
         Vector3::new(x0[A], x0[A + 1], x0[A + 2]),
         Vector3::new(x0[W], x0[W + 1], x0[W + 2]),
@@ -465,6 +533,12 @@ fn strapdown_only<const N: usize>(
             set_nav_state(&mut x, &nav);
             let row = (k / sc.decimation) as usize;
             record(&mut out[row * K..(row + 1) * K], &x, None, &truth);
+            observe(
+                observer,
+                index,
+                k as f64 * sc.dt,
+                &out[row * K..(row + 1) * K],
+            );
         }
     }
     out

@@ -262,3 +262,47 @@ fn the_shipped_paper_scenarios_are_valid() {
         assert_eq!(sc.steps, 6000, "{f}");
     }
 }
+
+#[test]
+fn observers_see_every_recorded_step_and_every_realisation() {
+    use sins_experiment::{Observer, StepRecord};
+    use std::sync::Mutex;
+    #[derive(Default)]
+    struct Count {
+        steps: Mutex<Vec<StepRecord>>,
+        done: Mutex<u64>,
+    }
+    impl Observer for Count {
+        fn realisation_done(&self, _: u64, _: u64, _: u64) {
+            *self.done.lock().unwrap() += 1;
+        }
+        fn wants_steps(&self) -> bool {
+            true
+        }
+        fn step(&self, r: &StepRecord) {
+            self.steps.lock().unwrap().push(*r);
+        }
+    }
+    let sc = scenario(&format!("{SMALL}\n[output]\ndecimation = 10\n"));
+    let c = Count::default();
+    let mc = run(
+        &sc,
+        RunOptions {
+            runs: Some(3),
+            ..RunOptions::default()
+        },
+        &c,
+    )
+    .unwrap();
+    assert_eq!(*c.done.lock().unwrap(), 3);
+    let steps = c.steps.lock().unwrap();
+    assert_eq!(steps.len(), 3 * 21);
+    // The rows are the RMS of what the observer saw.
+    let last: Vec<_> = steps.iter().filter(|r| (r.t - 2.0).abs() < 1e-9).collect();
+    let ms: f64 = last
+        .iter()
+        .map(|r| r.pos_err_sq.iter().sum::<f64>())
+        .sum::<f64>()
+        / 3.0;
+    assert!((mc.rows.last().unwrap().rms_pos - ms.sqrt()).abs() < 1e-12);
+}
