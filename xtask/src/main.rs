@@ -1,5 +1,9 @@
 //! Workspace tasks, run as `cargo xtask <task>` (alias in `.cargo/config.toml`).
 
+mod plot;
+mod reproduce;
+
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 const HELP: &str = "\
@@ -7,8 +11,12 @@ cargo xtask <task>
 
 Tasks:
   reproduce-paper [--quick] [--out DIR] [--check]
-      Run the scenarios of configs/paper/, draw the figures and write the
-      reproduction report (default DIR: docs/reproduction/).
+      Run the scenarios of configs/paper/ in-process, draw the figures (PNG
+      and SVG) and write results.json and the report README.md to DIR
+      (default docs/reproduction/; with --quick, docs/reproduction/quick/).
+      --quick: fewer realisations and rates (about a minute on two cores).
+      --check: rerun the quick version and fail if the committed
+               docs/reproduction/quick/results.json is stale.
   help
       Print this help.
 ";
@@ -21,15 +29,56 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Some("reproduce-paper") => {
-            eprintln!(
-                "reproduce-paper is not there yet: it needs the filter, strapdown and \
-                 experiment crates (issues #3-#5). Nothing was run."
-            );
-            ExitCode::FAILURE
+            let mut quick = false;
+            let mut check = false;
+            let mut out: Option<PathBuf> = None;
+            let mut it = args[1..].iter();
+            while let Some(a) = it.next() {
+                match a.as_str() {
+                    "--quick" => quick = true,
+                    "--check" => check = true,
+                    "--out" => match it.next() {
+                        Some(d) => out = Some(PathBuf::from(d)),
+                        None => {
+                            eprintln!("--out needs a directory\n\n{HELP}");
+                            return ExitCode::from(2);
+                        }
+                    },
+                    other => {
+                        eprintln!("unknown argument `{other}`\n\n{HELP}");
+                        return ExitCode::from(2);
+                    }
+                }
+            }
+            let root = workspace_root();
+            let result = if check {
+                reproduce::check(&root)
+            } else {
+                let default = if quick {
+                    root.join("docs/reproduction/quick")
+                } else {
+                    root.join("docs/reproduction")
+                };
+                reproduce::reproduce(&root, &out.unwrap_or(default), quick).map(|_| ())
+            };
+            match result {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::FAILURE
+                }
+            }
         }
         Some(other) => {
             eprintln!("unknown task `{other}`\n\n{HELP}");
             ExitCode::from(2)
         }
     }
+}
+
+fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives in the workspace")
+        .to_owned()
 }

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use sins_imu::Figure;
+pub use sins_imu::Figure;
 
 use crate::error::ScenarioError;
 
