@@ -8,8 +8,8 @@ use sins_imu::allan::{NoiseFigures, overlapping_adev, read_off};
 use sins_strapdown::{A, ImuMeasurement, NavState, StrapdownProcess, W, nav_state, set_nav_state};
 use sins_ukf::{Cov, Measurement, Process};
 
-use crate::run::{Start, build_filter, initial, start};
-use crate::scenario::{Scenario, TruthMode};
+use crate::run::{Start, TruthWalk, build_filter, initial, start};
+use crate::scenario::Scenario;
 use crate::table::{Table, TableError, to_csv};
 
 /// Columns of `truth.csv` (the sensor-error columns follow).
@@ -44,32 +44,17 @@ pub fn simulate(sc: &Scenario, seed: u64, index: u64) -> (String, String) {
         ..
     } = start(sc, seed, index);
     let imu = DiscreteImu::new(&sc.sensor, sc.dt).expect("dt validated");
-    let g = sc.trajectory.gravity();
     let mut truth_rows = Vec::with_capacity(sc.steps as usize + 1);
     let mut imu_rows = Vec::with_capacity(sc.steps as usize);
-    let s0 = sc.trajectory.sample(0.0);
-    let mut nav = NavState {
-        r: s0.r,
-        v: s0.v,
-        q: s0.q.into_inner(),
-    };
-    let mut prev = (s0.f, s0.w);
+    let mut walk = TruthWalk::new(sc);
     for k in 0..=sc.steps {
         let t = k as f64 * sc.dt;
-        let s = sc.trajectory.sample(t);
-        if k > 0 {
-            nav = match sc.truth {
-                TruthMode::Analytic => NavState {
-                    r: s.r,
-                    v: s.v,
-                    q: s.q.into_inner(),
-                },
-                TruthMode::SameDiscretisation => {
-                    sc.integrator.step(&nav, &prev.0, &prev.1, &g, sc.dt)
-                }
-            };
-        }
-        prev = (s.f, s.w);
+        let s = if k == 0 {
+            sc.trajectory.sample(0.0)
+        } else {
+            walk.advance(k)
+        };
+        let nav = *walk.nav();
         let errs = [
             state.accel.scale_factor,
             state.gyro.scale_factor,

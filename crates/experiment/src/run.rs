@@ -289,6 +289,60 @@ nav_filter!(Ukf);
 nav_filter!(SquareRootUkf);
 nav_filter!(Ekf);
 
+/// The truth sample by sample (spec §2): the exact motion, or — for
+/// `truth = "same_discretisation"` — `(r, V, q)` propagated with the filter's
+/// integrator from the exact IMU samples. The exact specific force and rate
+/// (what the IMU senses) are the analytic ones either way.
+pub(crate) struct TruthWalk<'a> {
+    sc: &'a Scenario,
+    nav: NavState,
+    prev: (Vector3<f64>, Vector3<f64>),
+}
+
+impl<'a> TruthWalk<'a> {
+    /// At `t_0`.
+    pub fn new(sc: &'a Scenario) -> Self {
+        let s0 = sc.trajectory.sample(0.0);
+        Self {
+            sc,
+            nav: NavState {
+                r: s0.r,
+                v: s0.v,
+                q: s0.q.into_inner(),
+            },
+            prev: (s0.f, s0.w),
+        }
+    }
+
+    /// The navigation truth at the current sample.
+    pub fn nav(&self) -> &NavState {
+        &self.nav
+    }
+
+    /// Moves to sample `k` (`t_k = k·dt`, called for k = 1, 2, … in order) and
+    /// returns the analytic sample there (its `f`, `w` are the true IMU signals).
+    pub fn advance(&mut self, k: u64) -> sins_strapdown::TruthSample {
+        let sc = self.sc;
+        let s = sc.trajectory.sample(k as f64 * sc.dt);
+        self.nav = match sc.truth {
+            TruthMode::Analytic => NavState {
+                r: s.r,
+                v: s.v,
+                q: s.q.into_inner(),
+            },
+            TruthMode::SameDiscretisation => sc.integrator.step(
+                &self.nav,
+                &self.prev.0,
+                &self.prev.1,
+                &sc.trajectory.gravity(),
+                sc.dt,
+            ),
+        };
+        self.prev = (s.f, s.w);
+        s
+    }
+}
+
 /// The start of realisation `index`: its generator after the draws made
 /// before the first sample, the IMU's turn-on state, the initial-error
 /// normals (28, of which a 16-state filter uses the first 16) and the
@@ -330,8 +384,12 @@ fn sigma_set<const N: usize>(s: SigmaChoice) -> SigmaSet<N> {
 /// One realisation: the per-row sums of squared errors and NEES (K values
 /// per row), or how it diverged.
 ///
-/// Draws: see [`Start`]; then per sample the IMU noise (see
-/// `sins_imu::DiscreteImu::measure`).
+/// Draws from the realisation's generator ([`realisation_rng`]): the IMU's
+/// turn-on values (18 normals, `sins_imu::ImuModel::realise`), 28
+/// initial-error normals and 12 calibration normals — all drawn whatever the
+/// settings, so that `run`, `simulate` and every filter configuration see the
+/// same sample noise — then per sample the IMU noise
+/// (`sins_imu::DiscreteImu::measure`).
 pub fn realisation(sc: &Scenario, seed: u64, index: u64) -> Result<Vec<f64>, Divergence> {
     realisation_observed(sc, seed, index, &Silent)
 }
@@ -380,12 +438,7 @@ where
         ImuMeasurement::from_densities(&sc.assumed_accel_density, &sc.assumed_gyro_density, dt);
     let nrows = (sc.steps / sc.decimation + 1) as usize;
     let mut out = vec![0.0; nrows * K];
-    let mut truth = NavState {
-        r: t0.r,
-        v: t0.v,
-        q: t0.q.into_inner(),
-    };
-    let exact_prev = (t0.f, t0.w);
+    let mut truth = TruthWalk::new(sc);
     let diverge = |step: u64, e: FilterError| Divergence {
         index,
         step,
@@ -409,28 +462,12 @@ where
         &mut out[..K],
         &filter.state(),
         Some(&filter.covariance()),
-        &truth,
+        truth.nav(),
     );
     observe(observer, index, 0.0, &out[..K]);
-    let mut exact_prev = exact_prev;
     for k in 1..=sc.steps {
         let t = k as f64 * dt;
-        let s = sc.trajectory.sample(t);
-        truth = match sc.truth {
-            TruthMode::Analytic => NavState {
-                r: s.r,
-                v: s.v,
-                q: s.q.into_inner(),
-            },
-            TruthMode::SameDiscretisation => sc.integrator.step(
-                &truth,
-                &exact_prev.0,
-                &exact_prev.1,
-                &sc.trajectory.gravity(),
-                dt,
-            ),
-        };
-        exact_prev = (s.f, s.w);
+        let s = truth.advance(k);
         let y = imu.measure(&mut imu_state, &s.f, &s.w, &mut rng);
         let mut z = SVector::<f64, 6>::zeros();
         z.fixed_rows_mut::<3>(0).copy_from(&y.f);
@@ -443,7 +480,7 @@ where
                 &mut out[row * K..(row + 1) * K],
                 &filter.state(),
                 Some(&filter.covariance()),
-                &truth,
+                truth.nav(),
             );
             observe(observer, index, t, &out[row * K..(row + 1) * K]);
         }
@@ -499,40 +536,22 @@ fn strapdown_only<const N: usize>(
     let g = sc.trajectory.gravity();
     let mut nav = nav_state(x0);
     let mut x = *x0;
-    let t0 = sc.trajectory.sample(0.0);
-    let mut truth = NavState {
-        r: t0.r,
-        v: t0.v,
-        q: t0.q.into_inner(),
-    };
-    record(&mut out[..K], &x, None, &truth);
+    let mut truth = TruthWalk::new(sc);
+    record(&mut out[..K], &x, None, truth.nav());
     observe(observer, index, 0.0, &out[..K]);
     let mut used = (
         Vector3::new(x0[A], x0[A + 1], x0[A + 2]),
         Vector3::new(x0[W], x0[W + 1], x0[W + 2]),
     );
-    let mut exact_prev = (t0.f, t0.w);
     for k in 1..=sc.steps {
         nav = sc.integrator.step(&nav, &used.0, &used.1, &g, sc.dt);
-        let s = sc.trajectory.sample(k as f64 * sc.dt);
-        truth = match sc.truth {
-            TruthMode::Analytic => NavState {
-                r: s.r,
-                v: s.v,
-                q: s.q.into_inner(),
-            },
-            TruthMode::SameDiscretisation => {
-                sc.integrator
-                    .step(&truth, &exact_prev.0, &exact_prev.1, &g, sc.dt)
-            }
-        };
-        exact_prev = (s.f, s.w);
+        let s = truth.advance(k);
         let y = imu.measure(imu_state, &s.f, &s.w, rng);
         used = (y.f, y.w);
         if k % sc.decimation == 0 {
             set_nav_state(&mut x, &nav);
             let row = (k / sc.decimation) as usize;
-            record(&mut out[row * K..(row + 1) * K], &x, None, &truth);
+            record(&mut out[row * K..(row + 1) * K], &x, None, truth.nav());
             observe(
                 observer,
                 index,

@@ -4,6 +4,7 @@
 use nalgebra::{Cholesky, SMatrix, SVector};
 
 use crate::error::{FilterError, Stage};
+use crate::manifold::Manifold;
 
 /// Covariance matrix in the `D`-dimensional tangent space.
 pub type Cov<const D: usize> = SMatrix<f64, D, D>;
@@ -163,6 +164,61 @@ pub(crate) fn gain<const D: usize, const M: usize>(
     let k = chol.solve(&pxz.transpose()).transpose();
     let nis = nu.dot(&chol.solve(nu));
     Ok((k, nis))
+}
+
+/// The Kalman correction shared by the UKF and the EKF: `K = P_xz S⁻¹`,
+/// `x̂ = x⁻ ⊞ K ν`, `P = P⁻ − K S Kᵀ` symmetrised, then the hook on `x̂`;
+/// every result checked for finiteness. Returns the new estimate and the
+/// innovation.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn correct<X: Manifold<D>, const D: usize, const M: usize>(
+    x: &X,
+    p: &Cov<D>,
+    pxz: &SMatrix<f64, D, M>,
+    s: SMatrix<f64, M, M>,
+    z: &SVector<f64, M>,
+    zhat: &SVector<f64, M>,
+    hook: Option<fn(&mut X)>,
+    step: u64,
+) -> Result<(X, Cov<D>, Innovation<M>), FilterError> {
+    let stage = Stage::Update;
+    check_finite(zhat, stage, step, "predicted measurement")?;
+    let nu = z - zhat;
+    let (k, nis) = gain(pxz, &s, &nu, step)?;
+    let mut x = x.retract(&(k * nu));
+    let mut p = p - k * s * k.transpose();
+    symmetrize(&mut p);
+    check_finite(&p, stage, step, "updated covariance")?;
+    if let Some(hook) = hook {
+        hook(&mut x);
+    }
+    if !x.is_finite() {
+        return Err(FilterError::NonFinite {
+            stage,
+            step,
+            what: "updated state",
+        });
+    }
+    Ok((
+        x,
+        p,
+        Innovation {
+            residual: nu,
+            covariance: s,
+            nis,
+        },
+    ))
+}
+
+/// The weighted mean of sigma points about the first one:
+/// `χ₀ ⊞ Σ Wᵢ local(χ₀, χᵢ)` (for vectors exactly `Σ Wᵢ χᵢ`).
+pub(crate) fn sigma_mean<X: Manifold<D>, const D: usize>(points: &[X], weights: &[f64]) -> X {
+    let reference = &points[0];
+    let mut acc = SVector::<f64, D>::zeros();
+    for (pt, w) in points.iter().zip(weights) {
+        acc += reference.local(pt) * *w;
+    }
+    reference.retract(&acc)
 }
 
 /// `(P + Pᵀ)/2` in place.

@@ -2,7 +2,7 @@
 
 use nalgebra::SVector;
 
-use crate::common::{Cov, Diagnostics, Innovation, check_finite, factor, gain, symmetrize};
+use crate::common::{Cov, Diagnostics, Innovation, check_finite, correct, factor, symmetrize};
 use crate::error::{FilterError, Stage};
 use crate::manifold::Manifold;
 use crate::model::{Measurement, Process};
@@ -133,32 +133,13 @@ impl<X: Manifold<D>, const D: usize> Ekf<X, D> {
         let r = model.noise(&self.x);
         check_finite(&r, stage, step, "measurement noise")?;
         let zhat = model.predict(&self.x);
-        check_finite(&zhat, stage, step, "predicted measurement")?;
         let pht = self.p * h.transpose();
         let s = h * pht + r;
-        let nu = z - zhat;
-        let (k, nis) = gain(&pht, &s, &nu, step)?;
-        let mut x = self.x.retract(&(k * nu));
-        let mut p = self.p - k * s * k.transpose();
-        symmetrize(&mut p);
-        check_finite(&p, stage, step, "updated covariance")?;
-        if let Some(hook) = self.post_update {
-            hook(&mut x);
-        }
-        if !x.is_finite() {
-            return Err(FilterError::NonFinite {
-                stage,
-                step,
-                what: "updated state",
-            });
-        }
+        let (x, p, innovation) =
+            correct(&self.x, &self.p, &pht, s, z, &zhat, self.post_update, step)?;
         self.x = x;
         self.p = p;
         self.diag.updates += 1;
-        Ok(Innovation {
-            residual: nu,
-            covariance: s,
-            nis,
-        })
+        Ok(innovation)
     }
 }

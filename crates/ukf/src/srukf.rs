@@ -2,7 +2,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::common::{Cov, Diagnostics, Innovation, Options, check_finite};
+use crate::common::{Cov, Diagnostics, Innovation, Options, check_finite, sigma_mean};
 use crate::error::{FilterError, Stage};
 use crate::linalg::{rank_one, sqrt_psd, tria};
 use crate::manifold::Manifold;
@@ -155,12 +155,7 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
                 });
             }
         }
-        let reference = &self.points[0];
-        let mut acc = SVector::<f64, D>::zeros();
-        for (pt, w) in self.points.iter().zip(self.set.mean_weights()) {
-            acc += reference.local(pt) * *w;
-        }
-        let xm = reference.retract(&acc);
+        let xm = sigma_mean(&self.points, self.set.mean_weights());
         let q = model.noise(&self.x, dt);
         check_finite(&q, stage, step, "process noise")?;
         let sq = sqrt_psd(&q).ok_or(FilterError::NotPositiveDefinite {

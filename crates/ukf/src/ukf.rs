@@ -3,8 +3,8 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::common::{
-    Cov, Diagnostics, Innovation, Options, check_finite, factor, gain, ger, mirror_lower,
-    symmetrize, syr_lower,
+    Cov, Diagnostics, Innovation, Options, check_finite, correct, factor, ger, mirror_lower,
+    sigma_mean, syr_lower,
 };
 use crate::error::{FilterError, Stage};
 use crate::manifold::Manifold;
@@ -173,12 +173,7 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
             }
         }
         // Mean about the first propagated point: x⁻ = χ'₀ ⊞ Σ W_m local(χ'₀, χ'ᵢ).
-        let reference = &self.points[0];
-        let mut acc = SVector::<f64, D>::zeros();
-        for (pt, w) in self.points.iter().zip(self.set.mean_weights()) {
-            acc += reference.local(pt) * *w;
-        }
-        let xm = reference.retract(&acc);
+        let xm = sigma_mean(&self.points, self.set.mean_weights());
         let mut pm = model.noise(&self.x, dt);
         check_finite(&pm, stage, step, "process noise")?;
         let q_upper = pm;
@@ -232,32 +227,13 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
             }
             None => self.sigma_moments(model, r, step)?,
         };
-        check_finite(&zhat, stage, step, "predicted measurement")?;
-        let nu = z - zhat;
-        let (k, nis) = gain(&pxz, &s, &nu, step)?;
-        let mut x = self.x.retract(&(k * nu));
-        let mut p = self.p - k * s * k.transpose();
-        symmetrize(&mut p);
-        check_finite(&p, stage, step, "updated covariance")?;
-        if let Some(hook) = self.post_update {
-            hook(&mut x);
-        }
-        if !x.is_finite() {
-            return Err(FilterError::NonFinite {
-                stage,
-                step,
-                what: "updated state",
-            });
-        }
+        let (x, p, innovation) =
+            correct(&self.x, &self.p, &pxz, s, z, &zhat, self.post_update, step)?;
         self.x = x;
         self.p = p;
         self.diag.updates += 1;
         self.diag.linear_updates += u64::from(linear.is_some());
-        Ok(Innovation {
-            residual: nu,
-            covariance: s,
-            nis,
-        })
+        Ok(innovation)
     }
 
     /// `ẑ`, `S` and `P_xz` from sigma points redrawn at `(x⁻, P⁻)`.
