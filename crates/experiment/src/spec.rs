@@ -260,7 +260,15 @@ pub fn load(path: &Path) -> Result<ScenarioSpec, ScenarioError> {
         }
         chain.push((canonical, table));
     }
-    let mut merged: toml::Table = DEFAULTS.parse().expect("the built-in defaults parse");
+    let defaults: toml::Table = DEFAULTS.parse().expect("the built-in defaults parse");
+    // Check each file on its own first, so that an unknown key or a wrong
+    // type is reported against the file that holds it.
+    for (p, t) in &chain {
+        let mut alone = defaults.clone();
+        merge(&mut alone, t.clone());
+        from_table(alone, p)?;
+    }
+    let mut merged = defaults;
     for (_, t) in chain.into_iter().rev() {
         merge(&mut merged, t);
     }

@@ -236,6 +236,16 @@ fn base_inheritance_and_its_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("inherits from itself"), "{e}");
+    // A typo in a base file is reported against that file.
+    std::fs::write(dir.join("typo.toml"), "dt = 0.1\n").unwrap();
+    std::fs::write(dir.join("uses-typo.toml"), "base = \"typo.toml\"\n").unwrap();
+    let e = Scenario::from_file(&dir.join("uses-typo.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("typo.toml: unknown field `dt`") && !e.contains("uses-typo"),
+        "{e}"
+    );
     std::fs::write(dir.join("orphan.toml"), "base = \"missing.toml\"\n").unwrap();
     let e = Scenario::from_file(&dir.join("orphan.toml"))
         .unwrap_err()
