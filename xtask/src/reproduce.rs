@@ -561,7 +561,7 @@ fn report(
     );
     let _ = writeln!(
         w,
-        "| slow-down 28 vs 16 states (run time, fig2 / fig1) | {PAPER_SLOWDOWN} | {sd:.2} | {:.2} |",
+        "| slow-down 28 vs 16 states (run time fig2 / fig1, median of five paired timings of 10 realisations) | {PAPER_SLOWDOWN} | {sd:.2} | {:.2} |",
         sd / PAPER_SLOWDOWN
     );
     for (i, a, sdisc, _) in table {
