@@ -766,46 +766,31 @@ fn report(
         w,
         "| variation | RMS at 60 s, m | ratio to Fig. 1 |\n|---|---:|---:|"
     );
-    let _ = writeln!(
-        w,
-        "| mismatch, biases and scale factors as above | {} | {:.2} |",
-        f3(mismatch.final_rms()),
-        mr
+    let base = fig1.final_rms();
+    let mut row = |label: String, e: &Exp| {
+        let _ = writeln!(
+            w,
+            "| {label} | {} | {:.2} |",
+            f3(e.final_rms()),
+            e.final_rms() / base
+        );
+    };
+    row(
+        "mismatch, biases and scale factors as above".into(),
+        mismatch,
     );
     for (k, e) in sens_mismatch {
-        let _ = writeln!(
-            w,
-            "| mismatch, biases and scale factors ×{k} | {} | {:.2} |",
-            f3(e.final_rms()),
-            e.final_rms() / fig1.final_rms()
-        );
+        row(format!("mismatch, biases and scale factors ×{k}"), e);
     }
-    let _ = writeln!(
-        w,
-        "| 28 states from the prior mean | {} | {:.2} |",
-        f3(fig2.final_rms()),
-        fig2.final_rms() / fig1.final_rms()
-    );
-    let _ = writeln!(
-        w,
-        "| 28 states calibrated, residual as configured | {} | {:.2} |",
-        f3(fig2cal.final_rms()),
-        fig2cal.final_rms() / fig1.final_rms()
+    row("28 states from the prior mean".into(), fig2);
+    row(
+        "28 states calibrated, residual as configured".into(),
+        fig2cal,
     );
     for (k, e) in sens_cal {
-        let _ = writeln!(
-            w,
-            "| 28 states calibrated, residual ×{k} | {} | {:.2} |",
-            f3(e.final_rms()),
-            e.final_rms() / fig1.final_rms()
-        );
+        row(format!("28 states calibrated, residual ×{k}"), e);
     }
-    let _ = writeln!(
-        w,
-        "| Fig. 1 with the EKF instead of the UKF | {} | {:.2} |",
-        f3(ekf.final_rms()),
-        ekf.final_rms() / fig1.final_rms()
-    );
+    row("Fig. 1 with the EKF instead of the UKF".into(), ekf);
     let _ = writeln!(
         w,
         "\nThe truth mode and the integrator for the table: see the side-by-side rows (analytic vs same-discretisation \

@@ -8,7 +8,7 @@ use sins_imu::allan::{NoiseFigures, overlapping_adev, read_off};
 use sins_strapdown::{A, ImuMeasurement, NavState, StrapdownProcess, W, nav_state, set_nav_state};
 use sins_ukf::{Cov, Measurement, Process};
 
-use crate::run::{Start, TruthWalk, build_filter, initial, start};
+use crate::run::{Start, TruthWalk, build_filter, initial, models, start};
 use crate::scenario::Scenario;
 use crate::table::{Table, TableError, to_csv};
 
@@ -263,13 +263,7 @@ where
     let e0 = SVector::<f64, N>::from_column_slice(&st.e0[..N]);
     let random = sc.random_initial_error.unwrap_or(false);
     let (x0, p0) = initial::<N>(sc, &t0s, &imu_state, &e0, &st.cal, random);
-    let process = StrapdownProcess {
-        integrator: sc.integrator,
-        gravity: sc.trajectory.gravity(),
-        noise: sc.process_noise,
-    };
-    let meas =
-        ImuMeasurement::from_densities(&sc.assumed_accel_density, &sc.assumed_gyro_density, dt);
+    let (process, meas) = models(sc, dt);
     let mut nav_rows = Vec::with_capacity(rest.len() + 1);
     let mut err_rows = Vec::with_capacity(rest.len() + 1);
     let push = |nav_rows: &mut Vec<Vec<f64>>,

@@ -429,13 +429,7 @@ where
     let e0 = SVector::<f64, N>::from_column_slice(&e0[..N]);
     let random = sc.random_initial_error.unwrap_or(true);
     let (x0, p0) = initial::<N>(sc, &t0, &imu_state, &e0, &cal, random);
-    let process = StrapdownProcess {
-        integrator: sc.integrator,
-        gravity: sc.trajectory.gravity(),
-        noise: sc.process_noise,
-    };
-    let meas =
-        ImuMeasurement::from_densities(&sc.assumed_accel_density, &sc.assumed_gyro_density, dt);
+    let (process, meas) = models(sc, dt);
     let nrows = (sc.steps / sc.decimation + 1) as usize;
     let mut out = vec![0.0; nrows * K];
     let mut truth = TruthWalk::new(sc);
@@ -486,6 +480,19 @@ where
         }
     }
     Ok(out)
+}
+
+/// The scenario's process and measurement models for the sample interval
+/// `dt` (`R = N²/dt` from the assumed noise densities).
+pub(crate) fn models(sc: &Scenario, dt: f64) -> (StrapdownProcess, ImuMeasurement) {
+    (
+        StrapdownProcess {
+            integrator: sc.integrator,
+            gravity: sc.trajectory.gravity(),
+            noise: sc.process_noise,
+        },
+        ImuMeasurement::from_densities(&sc.assumed_accel_density, &sc.assumed_gyro_density, dt),
+    )
 }
 
 /// The scenario's filter at `(x0, P0)`, or `None` for `filter = "none"`.

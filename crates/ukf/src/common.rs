@@ -189,16 +189,7 @@ pub(crate) fn correct<X: Manifold<D>, const D: usize, const M: usize>(
     let mut p = p - k * s * k.transpose();
     symmetrize(&mut p);
     check_finite(&p, stage, step, "updated covariance")?;
-    if let Some(hook) = hook {
-        hook(&mut x);
-    }
-    if !x.is_finite() {
-        return Err(FilterError::NonFinite {
-            stage,
-            step,
-            what: "updated state",
-        });
-    }
+    finish_state(&mut x, hook, step)?;
     Ok((
         x,
         p,
@@ -208,6 +199,27 @@ pub(crate) fn correct<X: Manifold<D>, const D: usize, const M: usize>(
             nis,
         },
     ))
+}
+
+/// The end of every update: the post-update hook on the new state, then
+/// its finiteness check.
+pub(crate) fn finish_state<X: Manifold<D>, const D: usize>(
+    x: &mut X,
+    hook: Option<fn(&mut X)>,
+    step: u64,
+) -> Result<(), FilterError> {
+    if let Some(hook) = hook {
+        hook(x);
+    }
+    if x.is_finite() {
+        Ok(())
+    } else {
+        Err(FilterError::NonFinite {
+            stage: Stage::Update,
+            step,
+            what: "updated state",
+        })
+    }
 }
 
 /// The weighted mean of sigma points about the first one:

@@ -2,7 +2,9 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::common::{Cov, Diagnostics, Innovation, Options, check_finite, sigma_mean};
+use crate::common::{
+    Cov, Diagnostics, Innovation, Options, check_finite, finish_state, sigma_mean,
+};
 use crate::error::{FilterError, Stage};
 use crate::linalg::{rank_one, sqrt_psd, tria};
 use crate::manifold::Manifold;
@@ -286,16 +288,7 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
                 });
             }
         }
-        if let Some(hook) = self.post_update {
-            hook(&mut x);
-        }
-        if !x.is_finite() {
-            return Err(FilterError::NonFinite {
-                stage,
-                step,
-                what: "updated state",
-            });
-        }
+        finish_state(&mut x, self.post_update, step)?;
         self.x = x;
         self.s = s;
         self.diag.updates += 1;
