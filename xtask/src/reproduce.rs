@@ -166,6 +166,10 @@ pub fn reproduce(root: &Path, out: &Path, quick: bool) -> Result<Value> {
     let fig2cal = ctx.run_file("fig2-calibrated.toml")?;
     let mismatch_ratio = mismatch.final_rms() / fig1.final_rms();
     let (slowdown, slowdown_samples) = slowdown_ratio(&ctx)?;
+    let implementation = sins_experiment::implementation(&Scenario::from_spec(
+        ctx.scenario("fig2.toml")?,
+        Path::new("fig2"),
+    )?);
 
     // The data-rate table, both truth modes, and beyond the paper: the same
     // sweep with the Heun integrator.
@@ -252,6 +256,7 @@ pub fn reproduce(root: &Path, out: &Path, quick: bool) -> Result<Value> {
         "table": table_json,
         "mismatch_ratio": mismatch_ratio,
         "slowdown_28_vs_16": slowdown,
+        "implementation": implementation,
         "beyond": { "fig1_ekf": ekf.json() },
         "sensitivity": {
             "mismatch_errors_scaled": sens_mismatch.iter().map(|(k, e)| json!({ "factor": k, "ratio_to_fig1": e.final_rms() / fig1.final_rms(), "result": e.json() })).collect::<Vec<_>>(),
@@ -287,8 +292,11 @@ pub fn reproduce(root: &Path, out: &Path, quick: bool) -> Result<Value> {
 fn slowdown_ratio(ctx: &Ctx) -> Result<(f64, Vec<f64>)> {
     let a = Scenario::from_spec(ctx.scenario("fig1.toml")?, Path::new("fig1"))?;
     let b = Scenario::from_spec(ctx.scenario("fig2.toml")?, Path::new("fig2"))?;
+    // One thread: 10 realisations make one full batch and a short one,
+    // which two threads would split unevenly.
     let opts = RunOptions {
         runs: Some(10),
+        threads: Some(1),
         ..RunOptions::default()
     };
     let mut ratios = Vec::new();
@@ -561,7 +569,7 @@ fn report(
     );
     let _ = writeln!(
         w,
-        "| slow-down 28 vs 16 states (run time fig2 / fig1, median of five paired timings of 10 realisations) | {PAPER_SLOWDOWN} | {sd:.2} | {:.2} |",
+        "| slow-down 28 vs 16 states (run time fig2 / fig1, median of five paired timings of 10 realisations on one thread) | {PAPER_SLOWDOWN} | {sd:.2} | {:.2} |",
         sd / PAPER_SLOWDOWN
     );
     for (i, a, sdisc, _) in table {
@@ -681,10 +689,14 @@ fn report(
     );
     let _ = writeln!(
         w,
-        "**The slow-down** 28 vs 16 states is {sd:.2} here against the paper's 2.64: our 16-state filter uses the \
-         closed-form update for its linear measurement (spec §5 allows it), the 28-state one needs the sigma-point \
-         update with 57 points instead of 33 (the paper's MATLAB code is not available; per-call overheads there \
-         probably narrowed such differences). The ratio is the median of five paired timings.\n"
+        "**The slow-down** 28 vs 16 states is {sd:.2} here against the paper's 2.64. Both filters ran on the \
+         fast path (`{}`; `docs/performance.md`): 33 process-model evaluations per step for either size and \
+         closed-form updates, so what grows with the state is the covariance work (28² against 16²). The \
+         straightforward reference filter (`filter.implementation = \"reference\"`: 57 sigma points and a \
+         sigma-point update for 28 states, 33 points and the linear update for 16) gave 3.6–4.0 in earlier runs. \
+         The paper's MATLAB code is not available; per-call overheads there probably narrowed such differences. \
+         The ratio is the median of five paired timings.\n",
+        results["implementation"].as_str().unwrap_or("?")
     );
     let _ = writeln!(
         w,
@@ -835,7 +847,8 @@ pub fn check(root: &Path) -> Result<()> {
     }
 }
 
-const TIMING_KEYS: [&str; 6] = [
+const TIMING_KEYS: [&str; 7] = [
+    "implementation",
     "run_time_s",
     "ns_per_step",
     "total_wall_s",

@@ -29,7 +29,7 @@ pub mod table;
 
 pub use error::{RunError, ScenarioError};
 pub use run::{
-    Divergence, MonteCarlo, Observer, Row, RunOptions, Silent, StepRecord, realisation,
-    realisation_observed, realisation_rng, run,
+    Divergence, MonteCarlo, Observer, Row, RunOptions, Silent, StepRecord, implementation,
+    realisation, realisation_observed, realisation_rng, run,
 };
 pub use scenario::{FilterKind, Scenario, SigmaChoice, TruthMode};

@@ -81,6 +81,7 @@ pub fn summary_json(sc: &Scenario, mc: &MonteCarlo) -> serde_json::Value {
             "steps": mc.steps,
             "ns_per_step": mc.ns_per_step(),
             "threads": mc.threads,
+            "implementation": mc.implementation,
         },
         "diverged_realisations": mc.diverged.iter().map(|d| json!({
             "index": d.index, "step": d.step, "reason": d.reason,

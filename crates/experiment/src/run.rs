@@ -9,8 +9,9 @@ use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use sins_attitude::error_angle;
 use sins_imu::{DiscreteImu, ImuState};
+use sins_strapdown::fast::{FastUkf, Isa};
 use sins_strapdown::{
-    A, BA, BW, ImuMeasurement, NavState, Q, SA, SW, StrapdownProcess, W, nav_state,
+    A, BA, BW, ImuMeasurement, Integrator, NavState, Q, SA, SW, StrapdownProcess, W, nav_state,
     normalise_quaternion, set_nav_state,
 };
 use sins_ukf::{
@@ -134,6 +135,9 @@ pub struct MonteCarlo {
     pub filter_wall_s: f64,
     /// 95 % bounds of the average position NEES for the realisations kept.
     pub nees_pos_bounds: (f64, f64),
+    /// Which filter code ran: `"reference"` or `"fast-<isa>-x<lanes>"`
+    /// (see [`implementation`]).
+    pub implementation: String,
 }
 
 impl MonteCarlo {
@@ -176,6 +180,7 @@ pub fn run(
         .map_err(|e| RunError::Threads(e.to_string()))?;
     let nrows = (sc.steps / sc.decimation + 1) as usize;
     let done = std::sync::atomic::AtomicU64::new(0);
+    let path = fast_path(sc);
     let start = Instant::now();
     let groups: Vec<(Vec<f64>, u64, Vec<Divergence>)> = pool.install(|| {
         (0..runs.div_ceil(GROUP))
@@ -184,8 +189,8 @@ pub fn run(
                 let mut sums = vec![0.0; nrows * K];
                 let mut ok = 0;
                 let mut div = Vec::new();
-                for index in g * GROUP..((g + 1) * GROUP).min(runs) {
-                    match realisation_observed(sc, seed, index, observer) {
+                let mut add = |index: u64, r: Result<Vec<f64>, Divergence>| {
+                    match r {
                         Ok(rows) => {
                             for (s, v) in sums.iter_mut().zip(&rows) {
                                 *s += v;
@@ -196,6 +201,29 @@ pub fn run(
                     }
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     observer.realisation_done(index, n, runs);
+                };
+                let indices: Vec<u64> = (g * GROUP..((g + 1) * GROUP).min(runs)).collect();
+                match path {
+                    Some(isa) => {
+                        // Batches of the ISA's lane count; a short remainder
+                        // runs in 4 lanes. Summed in index order as below.
+                        let mut rest = &indices[..];
+                        while !rest.is_empty() {
+                            let lanes = if rest.len() > 4 { isa.lanes() } else { 4 };
+                            let (batch, tail) = rest.split_at(rest.len().min(lanes));
+                            for (&i, r) in
+                                batch.iter().zip(fast_batch(sc, seed, batch, isa, observer))
+                            {
+                                add(i, r);
+                            }
+                            rest = tail;
+                        }
+                    }
+                    None => {
+                        for &index in &indices {
+                            add(index, realisation_observed(sc, seed, index, observer));
+                        }
+                    }
                 }
                 (sums, ok, div)
             })
@@ -244,7 +272,150 @@ pub fn run(
         diverged,
         filter_wall_s,
         nees_pos_bounds: consistency::nees_bounds(3, ok as usize, 0.95),
+        implementation: implementation(sc),
     })
+}
+
+/// The instruction set of the fast path for this scenario, or `None` when
+/// the reference filter runs: the fast path covers `kind = "ukf"` with the
+/// paper integrator and a symmetric sigma set (merwe, julier, cubature),
+/// unless `filter.implementation = "reference"`.
+fn fast_path(sc: &Scenario) -> Option<Isa> {
+    let symmetric = match sc.states {
+        28 => sigma_set::<28>(sc.sigma).symmetric_weights().is_some(),
+        _ => sigma_set::<16>(sc.sigma).symmetric_weights().is_some(),
+    };
+    (sc.fast && sc.kind == FilterKind::Ukf && sc.integrator == Integrator::Paper && symmetric)
+        .then(Isa::detect)
+}
+
+/// Which filter code `run` uses for this scenario on this CPU:
+/// `"reference"` (spec §5 as written, `sins_ukf::Ukf`) or
+/// `"fast-<isa>-x<lanes>"` (`sins_strapdown::fast`, e.g. `fast-avx512-x8`).
+#[must_use]
+pub fn implementation(sc: &Scenario) -> String {
+    match fast_path(sc) {
+        Some(isa) => format!("fast-{}-x{}", isa.name(), isa.lanes()),
+        None => "reference".into(),
+    }
+}
+
+/// The realisations `indices` (at most `isa.lanes()`) on the fast path.
+fn fast_batch(
+    sc: &Scenario,
+    seed: u64,
+    indices: &[u64],
+    isa: Isa,
+    observer: &dyn Observer,
+) -> Vec<Result<Vec<f64>, Divergence>> {
+    match (sc.states, indices.len() > 4) {
+        (28, true) => fast_lanes::<28, 8>(sc, seed, indices, isa, observer),
+        (28, false) => fast_lanes::<28, 4>(sc, seed, indices, isa, observer),
+        (_, true) => fast_lanes::<16, 8>(sc, seed, indices, isa, observer),
+        (_, false) => fast_lanes::<16, 4>(sc, seed, indices, isa, observer),
+    }
+}
+
+/// One lane of a fast batch.
+struct Lane {
+    index: u64,
+    start: Start,
+    out: Vec<f64>,
+    diverged: Option<Divergence>,
+}
+
+/// Up to `L` realisations in the lanes of one [`FastUkf`]: the same draws,
+/// truth and statistics as [`realisation_observed`]; lanes past
+/// `indices.len()` repeat lane 0 and are discarded. A lane that fails is
+/// reported and left out alone.
+fn fast_lanes<const N: usize, const L: usize>(
+    sc: &Scenario,
+    seed: u64,
+    indices: &[u64],
+    isa: Isa,
+    observer: &dyn Observer,
+) -> Vec<Result<Vec<f64>, Divergence>>
+where
+    StrapdownProcess: Process<SVector<f64, N>, N>,
+{
+    let dt = sc.dt;
+    let imu = DiscreteImu::new(&sc.sensor, dt).expect("dt validated");
+    let t0 = sc.trajectory.sample(0.0);
+    let random = sc.random_initial_error.unwrap_or(true);
+    let (process, meas) = models(sc, dt);
+    let nrows = (sc.steps / sc.decimation + 1) as usize;
+    let weights = sigma_set::<N>(sc.sigma).symmetric_weights();
+    let mut filter: Option<FastUkf<N, L>> = None;
+    let mut lanes: Vec<Lane> = Vec::with_capacity(indices.len());
+    for (j, &index) in indices.iter().enumerate() {
+        let st = start(sc, seed, index);
+        let e0 = SVector::<f64, N>::from_column_slice(&st.e0[..N]);
+        let (x0, p0) = initial::<N>(sc, &t0, &st.imu, &e0, &st.cal, random);
+        match &mut filter {
+            None => {
+                let mut f = FastUkf::<N, L>::new(&process, &meas, weights, dt, &x0, &p0)
+                    .expect("fast path checked")
+                    .with_isa(isa);
+                f.set_lane(j, &x0, &p0);
+                filter = Some(f);
+            }
+            Some(f) => f.set_lane(j, &x0, &p0),
+        }
+        lanes.push(Lane {
+            index,
+            start: st,
+            out: vec![0.0; nrows * K],
+            diverged: None,
+        });
+    }
+    let mut filter = filter.expect("at least one realisation");
+    let mut truth = TruthWalk::new(sc);
+    let rec =
+        |f: &FastUkf<N, L>, j: usize, lane: &mut Lane, row: usize, t: f64, truth: &NavState| {
+            let o = &mut lane.out[row * K..(row + 1) * K];
+            record(o, &f.state(j), Some(&f.leading_covariance::<6>(j)), truth);
+            observe(observer, lane.index, t, o);
+        };
+    for (j, lane) in lanes.iter_mut().enumerate() {
+        rec(&filter, j, lane, 0, 0.0, truth.nav());
+    }
+    let mut z = [[0.0; 6]; L];
+    for k in 1..=sc.steps {
+        let s = truth.advance(k);
+        for (zj, lane) in z.iter_mut().zip(&mut lanes) {
+            if lane.diverged.is_none() {
+                let y = imu.measure(&mut lane.start.imu, &s.f, &s.w, &mut lane.start.rng);
+                *zj = [y.f.x, y.f.y, y.f.z, y.w.x, y.w.y, y.w.z];
+            }
+        }
+        for j in lanes.len()..L {
+            z[j] = z[0];
+        }
+        let status = filter.step(&z);
+        let recorded = k % sc.decimation == 0;
+        for (j, lane) in lanes.iter_mut().enumerate() {
+            if lane.diverged.is_some() {
+                continue;
+            }
+            if let Some(e) = status.error(j, k) {
+                lane.diverged = Some(Divergence {
+                    index: lane.index,
+                    step: k,
+                    reason: e.to_string(),
+                });
+            } else if recorded {
+                let row = (k / sc.decimation) as usize;
+                rec(&filter, j, lane, row, k as f64 * dt, truth.nav());
+            }
+        }
+    }
+    lanes
+        .into_iter()
+        .map(|l| match l.diverged {
+            Some(d) => Err(d),
+            None => Ok(l.out),
+        })
+        .collect()
 }
 
 /// What the per-realisation loop needs from a filter.
@@ -455,7 +626,7 @@ where
     record(
         &mut out[..K],
         &filter.state(),
-        Some(&filter.covariance()),
+        Some(&filter.covariance().fixed_view::<6, 6>(0, 0).into_owned()),
         truth.nav(),
     );
     observe(observer, index, 0.0, &out[..K]);
@@ -473,7 +644,7 @@ where
             record(
                 &mut out[row * K..(row + 1) * K],
                 &filter.state(),
-                Some(&filter.covariance()),
+                Some(&filter.covariance().fixed_view::<6, 6>(0, 0).into_owned()),
                 truth.nav(),
             );
             observe(observer, index, t, &out[row * K..(row + 1) * K]);
@@ -573,7 +744,7 @@ fn strapdown_only<const N: usize>(
 pub(crate) fn record<const N: usize>(
     out: &mut [f64],
     x: &SVector<f64, N>,
-    p: Option<&Cov<N>>,
+    p: Option<&SMatrix<f64, 6, 6>>,
     truth: &NavState,
 ) {
     let est = nav_state(x);
@@ -591,8 +762,7 @@ pub(crate) fn record<const N: usize>(
             let mut e6 = SVector::<f64, 6>::zeros();
             e6.fixed_rows_mut::<3>(0).copy_from(&er);
             e6.fixed_rows_mut::<3>(3).copy_from(&ev);
-            let p6: SMatrix<f64, 6, 6> = p.fixed_view::<6, 6>(0, 0).into_owned();
-            out[6] = consistency::nees(&e6, &p6).unwrap_or(f64::NAN);
+            out[6] = consistency::nees(&e6, p).unwrap_or(f64::NAN);
         }
         None => {
             out[5] = f64::NAN;

@@ -98,6 +98,8 @@ pub struct Scenario {
     pub assumed_gyro_density: Vector3<f64>,
     /// Closed-form linear update.
     pub linear_shortcut: bool,
+    /// Whether the fast path may run (`filter.implementation = "auto"`).
+    pub fast: bool,
     /// Rows of `rms.csv` every this many steps.
     pub decimation: u64,
     /// Things worth saying that are not errors (e.g. the motion exceeds the
@@ -339,6 +341,16 @@ impl Scenario {
                 "filter.integrator: the EKF has Jacobians for the \"paper\" integrator only".into(),
             );
         }
+        let fast = match f.implementation.as_str() {
+            "auto" => true,
+            "reference" => false,
+            other => {
+                p.push(format!(
+                    "filter.implementation: unknown `{other}`; expected \"auto\" or \"reference\""
+                ));
+                true
+            }
+        };
         let random_initial_error = match f.initial_error.as_str() {
             "random" => Some(true),
             "zero" => Some(false),
@@ -540,6 +552,7 @@ impl Scenario {
             assumed_accel_density: na,
             assumed_gyro_density: ng,
             linear_shortcut: f.linear_shortcut,
+            fast,
             decimation: spec.output.decimation,
             warnings,
             spec,

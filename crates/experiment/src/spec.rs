@@ -114,6 +114,8 @@ pub struct FilterSpec {
     pub integrator: String,
     /// Closed-form update for a linear measurement.
     pub linear_shortcut: bool,
+    /// `auto` (the fast path where it applies) or `reference`.
+    pub implementation: String,
     /// `random` or `zero`.
     pub initial_error: String,
     /// `prior_mean` or `calibrated`.

@@ -98,6 +98,63 @@ fn every_filter_kind_and_state_size_runs() {
     }
 }
 
+/// The fast path (`filter.implementation = "auto"`) against the reference
+/// UKF through the whole runner: 13 realisations make a full batch and a
+/// padded one.
+#[test]
+fn the_fast_path_agrees_with_the_reference_filter() {
+    for states in [16, 28] {
+        let fast = scenario(&format!("{SMALL}\n[filter]\nstates = {states}\n"));
+        let reference = scenario(&format!(
+            "{SMALL}\n[filter]\nstates = {states}\nimplementation = \"reference\"\nlinear_shortcut = false\n"
+        ));
+        assert_eq!(sins_experiment::implementation(&reference), "reference");
+        assert!(sins_experiment::implementation(&fast).starts_with("fast-"));
+        let opts = RunOptions {
+            runs: Some(13),
+            ..RunOptions::default()
+        };
+        let a = run(&fast, opts, &Silent).unwrap();
+        let b = run(&reference, opts, &Silent).unwrap();
+        assert!(
+            a.implementation.starts_with("fast-"),
+            "{}",
+            a.implementation
+        );
+        assert_eq!(b.implementation, "reference");
+        let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(1e-300);
+        let mut worst = 0.0_f64;
+        for (ra, rb) in a.rows.iter().zip(&b.rows) {
+            for (x, y) in [
+                (ra.rms_pos, rb.rms_pos),
+                (ra.rms_vel, rb.rms_vel),
+                (ra.rms_att_deg, rb.rms_att_deg),
+                (ra.nees_pos, rb.nees_pos),
+                (ra.nees_pos_vel, rb.nees_pos_vel),
+            ] {
+                worst = worst.max(rel(x, y));
+            }
+        }
+        eprintln!("{states} states: worst relative difference {worst:.2e}");
+        assert!(worst < 1e-9, "{states} states: {worst:e}");
+    }
+    // Not covered by the fast path: the reference runs.
+    for extra in [
+        "kind = \"srukf\"",
+        "integrator = \"heun\"",
+        "sigma_points = { scheme = \"simplex\" }",
+    ] {
+        let sc = scenario(&format!("{SMALL}\n[filter]\n{extra}\n"));
+        assert_eq!(sins_experiment::implementation(&sc), "reference", "{extra}");
+    }
+    let bad = problems(&format!("{SMALL}\n[filter]\nimplementation = \"turbo\"\n"));
+    assert!(
+        bad.iter()
+            .any(|p| p.contains("filter.implementation: unknown `turbo`")),
+        "{bad:?}"
+    );
+}
+
 #[test]
 fn ukf_and_square_root_ukf_agree_on_the_paper_model() {
     let a = scenario(SMALL);

@@ -41,6 +41,7 @@
 //! and never normalises `q` inside the model; the filter normalises it after
 //! each update through [`normalise_quaternion`].
 
+pub mod fast;
 mod filter;
 mod integrate;
 mod trajectory;

@@ -81,6 +81,9 @@ pub use ekf::Ekf;
 pub use error::{FilterError, SchemeError, Stage};
 pub use manifold::Manifold;
 pub use model::{Measurement, Process};
-pub use sigma::{Cubature, JulierSymmetric, MerweScaled, SigmaScheme, SigmaSet, SphericalSimplex};
+pub use sigma::{
+    Cubature, JulierSymmetric, MerweScaled, SigmaScheme, SigmaSet, SphericalSimplex,
+    SymmetricWeights,
+};
 pub use srukf::SquareRootUkf;
 pub use ukf::Ukf;

@@ -27,6 +27,21 @@ enum Shape<const D: usize> {
     General(Vec<SVector<f64, D>>),
 }
 
+/// The weights of a symmetric sigma set ([`SigmaSet::symmetric_weights`]):
+/// points `x̂` (weights `wm0`, `wc0`; both 0 without a centre point) and
+/// `x̂ ± γ Lᵢ` (weight `w` each).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SymmetricWeights {
+    /// `γ = √(n + λ)`.
+    pub gamma: f64,
+    /// Mean weight of the centre point.
+    pub wm0: f64,
+    /// Covariance weight of the centre point.
+    pub wc0: f64,
+    /// Weight of each of the `2n` other points.
+    pub w: f64,
+}
+
 /// The sigma points of a scheme for dimension `D`: weights and directions,
 /// made once and reused every step.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,6 +89,34 @@ impl<const D: usize> SigmaSet<D> {
         match &self.shape {
             Shape::Symmetric { centre, .. } => *centre,
             Shape::General(u) => u[0] == SVector::<f64, D>::zeros(),
+        }
+    }
+
+    /// For a symmetric set (points `x̂` and `x̂ ± γ Lᵢ`, `i = 1..D`, all
+    /// off-centre points with one weight), its four numbers; `None` for a
+    /// set of general directions (the spherical simplex). Structured
+    /// filters that exploit the `±` symmetry use them.
+    ///
+    /// ```
+    /// use sins_ukf::{MerweScaled, SigmaScheme};
+    /// let w = MerweScaled::default().sigma_set::<4>().unwrap().symmetric_weights().unwrap();
+    /// assert_eq!((w.gamma, w.wm0, w.wc0, w.w), (2.0, 0.0, 2.0, 0.125));
+    /// ```
+    #[must_use]
+    pub fn symmetric_weights(&self) -> Option<SymmetricWeights> {
+        match &self.shape {
+            Shape::Symmetric { gamma, centre } => {
+                let c = usize::from(*centre);
+                let w = self.wm[c];
+                let uniform = self.wm[c..].iter().chain(&self.wc[c..]).all(|&v| v == w);
+                uniform.then(|| SymmetricWeights {
+                    gamma: *gamma,
+                    wm0: if *centre { self.wm[0] } else { 0.0 },
+                    wc0: if *centre { self.wc[0] } else { 0.0 },
+                    w,
+                })
+            }
+            Shape::General(_) => None,
         }
     }
 

@@ -1,0 +1,405 @@
+//! The structured paper-mode UKF step, generic over the state size `N`
+//! (16 or 28) and the lane count `L`. Everything here is
+//! `#[inline(always)]` so that it is compiled inside the dispatching
+//! function for the instruction set chosen at run time (see `super::Isa`).
+//!
+//! Storage: `P` and the Cholesky factor are `N × N` row-major arrays of
+//! which only the lower triangle (`i ≥ j`) is read or written.
+
+// Index loops mirror the formulas (and the reference filter's order of
+// operations) more plainly than iterator chains here.
+#![allow(clippy::needless_range_loop)]
+
+use super::lanes::Lanes;
+use super::{Batch, Params, Status};
+
+/// Inputs of the nonlinear part of the process model: `q, a, ω` live in
+/// rows `6..16`, so sigma columns `i ≥ 16` of the lower-triangular factor
+/// leave them at the centre value.
+pub(super) const NL: usize = 16;
+/// Rows moved nonlinearly by the process model: `V` (3..6) and `q` (6..10).
+const NQ: usize = 7;
+const NQ0: usize = 3;
+
+type M<const N: usize, const L: usize> = [[Lanes<L>; N]; N];
+
+/// `P(i, j)` from lower-triangular storage.
+#[inline(always)]
+fn sym<const N: usize, const L: usize>(p: &M<N, L>, i: usize, j: usize) -> Lanes<L> {
+    if i >= j { p[i][j] } else { p[j][i] }
+}
+
+#[inline(always)]
+fn and<const L: usize>(ok: &mut [bool; L], b: [bool; L]) {
+    for (o, b) in ok.iter_mut().zip(b) {
+        *o &= b;
+    }
+}
+
+/// Row-wise (Cholesky–Banachiewicz) lower factor of the leading `rows × rows`
+/// block of `a`, columns `< cols` only (the leading columns of a Cholesky
+/// factor depend on nothing to their right). Pivots are checked for
+/// `> 0` and finite per lane; `inv[j] = 1 / L[j][j]`.
+#[inline(always)]
+fn cholesky<const N: usize, const L: usize>(
+    a: &M<N, L>,
+    l: &mut M<N, L>,
+    inv: &mut [Lanes<L>; N],
+    rows: usize,
+    cols: usize,
+) -> [bool; L] {
+    let mut ok = [true; L];
+    for i in 0..rows {
+        for j in 0..=i.min(cols - 1) {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                and(&mut ok, s.positive_finite());
+                let d = s.sqrt();
+                l[i][i] = d;
+                inv[i] = Lanes::splat(1.0) / d;
+            } else {
+                l[i][j] = s * inv[j];
+            }
+        }
+    }
+    ok
+}
+
+/// The nonlinear increments of the paper integrator for inputs
+/// `u = [q(4), a(3), ω(3)]`: `[(C(q) a + g) dt ; q⁺ − q]` with
+/// `q⁺ = c₀ q + c₁ (dt/2) Ω(ω) q` (the closed form of the 4-stage RK4,
+/// `Ω² = −|ω|² I`).
+#[inline(always)]
+fn phi<const L: usize>(u: &[Lanes<L>; 10], prm: &Params) -> [Lanes<L>; NQ] {
+    let [q0, q1, q2, q3, ax, ay, az, wx, wy, wz] = *u;
+    let two = 2.0;
+    let (q00, q11, q22, q33) = (q0 * q0, q1 * q1, q2 * q2, q3 * q3);
+    let (q01, q02, q03) = (q0 * q1, q0 * q2, q0 * q3);
+    let (q12, q13, q23) = (q1 * q2, q1 * q3, q2 * q3);
+    // C(q) by eq. (4), row by row, times a.
+    let c = [
+        [q00 + q11 - q22 - q33, (q12 - q03) * two, (q13 + q02) * two],
+        [(q12 + q03) * two, q00 - q11 + q22 - q33, (q23 - q01) * two],
+        [(q13 - q02) * two, (q23 + q01) * two, q00 - q11 - q22 + q33],
+    ];
+    let dt = prm.dt;
+    let mut out = [Lanes::ZERO; NQ];
+    for k in 0..3 {
+        out[k] = (c[k][0] * ax + c[k][1] * ay + c[k][2] * az + Lanes::splat(prm.g[k])) * dt;
+    }
+    let half_dt = dt / 2.0;
+    let th2 = (wx * wx + wy * wy + wz * wz) * (half_dt * half_dt);
+    // c₀ − 1 and c₁ of the closed-form RK4.
+    let c0m1 = th2 * th2 / 24.0 - th2 / 2.0;
+    let c1h = (Lanes::splat(1.0) - th2 / 6.0) * half_dt;
+    let oq = [
+        -wx * q1 - wy * q2 - wz * q3,
+        wx * q0 + wz * q2 - wy * q3,
+        wy * q0 - wz * q1 + wx * q3,
+        wz * q0 + wy * q1 - wx * q2,
+    ];
+    let q = [q0, q1, q2, q3];
+    for k in 0..4 {
+        out[3 + k] = c0m1 * q[k] + c1h * oq[k];
+    }
+    out
+}
+
+/// Prediction (spec §5 step 1) in structured form, exact in exact
+/// arithmetic. With `f(x) = F x + φ(x)` (`F`: `r += V dt`, identity
+/// elsewhere; `φ` nonzero only in the 7 rows of `V, q`) and the symmetric
+/// sigma points `x ± γ Lᵢ`:
+///
+/// ```text
+/// x⁻ = F x + φ̄,                 φ̄ = Σ W_m,i φ(χᵢ)
+/// P⁻ = F P Fᵀ + G Eᵀ + E Gᵀ + E C Eᵀ + Q,
+///      G = F · W γ Σᵢ Lᵢ (φ(χ⁺ᵢ) − φ(χ⁻ᵢ))ᵀ   (N × 7),
+///      C = Σ W_c,i (φ(χᵢ) − φ̄)(φ(χᵢ) − φ̄)ᵀ  (7 × 7)
+/// ```
+///
+/// (`Σ W_c,i δᵢ δᵢᵀ = P` for `δᵢ = ±γ Lᵢ`; `E` puts 7 rows at `V, q`.)
+/// Only the columns `i < 16` need evaluations: 33 instead of `2N + 1`.
+#[inline(always)]
+pub(super) fn predict<const N: usize, const L: usize>(
+    b: &mut Batch<N, L>,
+    prm: &Params,
+) -> [bool; L] {
+    let ok = cholesky(&b.p, &mut b.l, &mut b.inv, N, N);
+    let g = prm.sigma.gamma;
+    let w = prm.sigma.w;
+    let mut u0 = [Lanes::ZERO; 10];
+    u0.copy_from_slice(&b.x[6..16]);
+    let phi0 = phi(&u0, prm);
+    let mut sum = [Lanes::ZERO; NQ];
+    for i in 0..NL {
+        let mut up = u0;
+        let mut um = u0;
+        for r in i.max(6)..16 {
+            let s = b.l[r][i] * g;
+            up[r - 6] += s;
+            um[r - 6] -= s;
+        }
+        let fp = phi(&up, prm);
+        let fm = phi(&um, prm);
+        for k in 0..NQ {
+            sum[k] += fp[k] + fm[k];
+            b.d[i][k] = fp[k] - fm[k];
+        }
+        b.phi[2 * i] = fp;
+        b.phi[2 * i + 1] = fm;
+    }
+    // Columns i ≥ 16 (N = 28): both points give φ(x).
+    let far = 2.0 * w * (N - NL) as f64;
+    let mut mean = [Lanes::ZERO; NQ];
+    for k in 0..NQ {
+        mean[k] = phi0[k] * prm.sigma.wm0 + sum[k] * w + phi0[k] * far;
+    }
+    // C (7 × 7, lower).
+    let mut e0 = [Lanes::ZERO; NQ];
+    for k in 0..NQ {
+        e0[k] = phi0[k] - mean[k];
+    }
+    let mut c = [[Lanes::ZERO; NQ]; NQ];
+    let c0 = prm.sigma.wc0 + far;
+    for k in 0..NQ {
+        for m in 0..=k {
+            let mut s = Lanes::ZERO;
+            for f in &b.phi[..2 * NL] {
+                s += (f[k] - mean[k]) * (f[m] - mean[m]);
+            }
+            c[k][m] = e0[k] * e0[m] * c0 + s * w;
+        }
+    }
+    // M = W γ Σᵢ Lᵢ Dᵢᵀ (N × 7), then G = F M.
+    let wg = w * g;
+    for r in 0..N {
+        let mut acc = [Lanes::ZERO; NQ];
+        for i in 0..=r.min(NL - 1) {
+            let lri = b.l[r][i];
+            for k in 0..NQ {
+                acc[k] += lri * b.d[i][k];
+            }
+        }
+        for k in 0..NQ {
+            b.m[r][k] = acc[k] * wg;
+        }
+    }
+    let dt = prm.dt;
+    for r in 0..3 {
+        for k in 0..NQ {
+            b.m[r][k] += b.m[r + 3][k] * dt;
+        }
+    }
+    // x⁻.
+    for i in 0..3 {
+        b.x[i] += b.x[3 + i] * dt;
+    }
+    for k in 0..NQ {
+        b.x[NQ0 + k] += mean[k];
+    }
+    // F P Fᵀ in place: the r–r block first (it reads the r–V entries).
+    let p = &mut b.p;
+    for i in 0..3 {
+        for j in 0..=i {
+            p[i][j] = p[i][j] + (p[i + 3][j] + p[j + 3][i]) * dt + p[i + 3][j + 3] * (dt * dt);
+        }
+    }
+    for i in 3..N {
+        for j in 0..3 {
+            let pv = sym(p, i, j + 3);
+            p[i][j] += pv * dt;
+        }
+    }
+    // + G Eᵀ + E Gᵀ + E C Eᵀ.
+    for i in 0..N {
+        for j in NQ0..(i + 1).min(NQ0 + NQ) {
+            p[i][j] += b.m[i][j - NQ0];
+        }
+        if (NQ0..NQ0 + NQ).contains(&i) {
+            for j in 0..=i {
+                p[i][j] += b.m[j][i - NQ0];
+            }
+            for j in NQ0..=i {
+                p[i][j] += c[i - NQ0][j - NQ0];
+            }
+        }
+    }
+    for i in 0..N {
+        p[i][i] += Lanes::splat(prm.qd[i]);
+    }
+    ok
+}
+
+/// The measurement's rows: `(a or ω, s, b)` indices for component `c`.
+#[inline(always)]
+const fn meas_rows(c: usize) -> (usize, usize, usize) {
+    if c < 3 {
+        (10 + c, 16 + c, 22 + c)
+    } else {
+        (13 + c - 3, 19 + c - 3, 25 + c - 3)
+    }
+}
+
+/// Update (spec §5 step 2) in closed form, exact in exact arithmetic for
+/// the redrawn symmetric sigma points of `(x⁻, P⁻)`:
+///
+/// - 16 states (`h = H x`): `ẑ = H x⁻`, `S = H P⁻ Hᵀ + R`, `P_xz = P⁻ Hᵀ`;
+/// - 28 states (`h_c = a_c + s_c a_c + b_c`, bilinear): with `J` the
+///   Jacobian of `h` at `x⁻`, `p_c = P⁻(a_c, s_c)` and
+///   `w_{i,c} = γ² L(a_c, i) L(s_c, i)` from the Cholesky factor `L` of
+///   `P⁻`,
+///
+///   ```text
+///   ẑ    = h(x⁻) + p
+///   P_xz = P⁻ Jᵀ
+///   S    = J P⁻ Jᵀ + W_c,0 p pᵀ + 2W Σᵢ (wᵢ − p)(wᵢ − p)ᵀ + R
+///   ```
+///
+///   (the sigma points reproduce the quadratic term's mean exactly; the
+///   last sum is their fourth moment; `wᵢ = 0` for `i ≥ 16`).
+///
+/// Then `U = P_xz Lₛ⁻ᵀ` (`S = Lₛ Lₛᵀ`), `x̂ = x⁻ + U Lₛ⁻¹ ν`,
+/// `P = P⁻ − U Uᵀ` (= `P⁻ − K S Kᵀ`), one triangle; the quaternion is
+/// normalised.
+#[inline(always)]
+pub(super) fn update<const N: usize, const L: usize>(
+    b: &mut Batch<N, L>,
+    prm: &Params,
+    z: &[Lanes<L>; 6],
+) -> Status<L> {
+    let mut st = Status::default();
+    let mut s = [[Lanes::ZERO; 6]; 6];
+    let mut nu = [Lanes::ZERO; 6];
+    if N < 28 {
+        for r in 0..N {
+            for c in 0..6 {
+                b.pxz[r][c] = sym(&b.p, r, 10 + c);
+            }
+        }
+        for c in 0..6 {
+            for d in 0..=c {
+                s[c][d] = b.p[10 + c][10 + d];
+            }
+            nu[c] = z[c] - b.x[10 + c];
+        }
+    } else {
+        // Only rows ≤ 21 (the scale factors) and columns < 16 of the factor
+        // enter; the full `P` is checked by the next prediction.
+        st.update_cov = cholesky(&b.p, &mut b.l, &mut b.inv, 22, NL);
+        let g2 = prm.sigma.gamma * prm.sigma.gamma;
+        let mut jc = [(Lanes::ZERO, Lanes::ZERO); 6];
+        let mut pc = [Lanes::ZERO; 6];
+        for c in 0..6 {
+            let (ai, si, bi) = meas_rows(c);
+            let (a, sf, bias) = (b.x[ai], b.x[si], b.x[bi]);
+            jc[c] = (Lanes::splat(1.0) + sf, a);
+            pc[c] = b.p[si][ai];
+            nu[c] = z[c] - ((a + sf * a + bias) + pc[c]);
+            for r in 0..N {
+                b.pxz[r][c] =
+                    jc[c].0 * sym(&b.p, r, ai) + jc[c].1 * sym(&b.p, r, si) + sym(&b.p, r, bi);
+            }
+        }
+        let mut wv = [[Lanes::ZERO; 6]; NL];
+        for (i, wi) in wv.iter_mut().enumerate() {
+            for (c, v) in wi.iter_mut().enumerate() {
+                let (ai, si, _) = meas_rows(c);
+                if i <= ai {
+                    *v = b.l[ai][i] * b.l[si][i] * g2;
+                }
+            }
+        }
+        let w = prm.sigma.w;
+        let far = prm.sigma.wc0 + 2.0 * w * (N - NL) as f64;
+        for c in 0..6 {
+            let (ai, si, bi) = meas_rows(c);
+            for d in 0..=c {
+                let jpj = jc[c].0 * b.pxz[ai][d] + jc[c].1 * b.pxz[si][d] + b.pxz[bi][d];
+                let mut q = Lanes::ZERO;
+                for wi in &wv {
+                    q += (wi[c] - pc[c]) * (wi[d] - pc[d]);
+                }
+                s[c][d] = jpj + pc[c] * pc[d] * far + q * (2.0 * w);
+            }
+        }
+    }
+    for c in 0..6 {
+        s[c][c] += Lanes::splat(prm.rd[c]);
+    }
+    // S = Lₛ Lₛᵀ (6 × 6).
+    let mut ls = [[Lanes::ZERO; 6]; 6];
+    let mut linv = [Lanes::ZERO; 6];
+    st.innovation_cov = [true; L];
+    for i in 0..6 {
+        for j in 0..=i {
+            let mut v = s[i][j];
+            for k in 0..j {
+                v -= ls[i][k] * ls[j][k];
+            }
+            if i == j {
+                and(&mut st.innovation_cov, v.positive_finite());
+                let d = v.sqrt();
+                ls[i][i] = d;
+                linv[i] = Lanes::splat(1.0) / d;
+            } else {
+                ls[i][j] = v * linv[j];
+            }
+        }
+    }
+    // t = Lₛ⁻¹ ν.
+    let mut t = [Lanes::ZERO; 6];
+    for i in 0..6 {
+        let mut v = nu[i];
+        for k in 0..i {
+            v -= ls[i][k] * t[k];
+        }
+        t[i] = v * linv[i];
+    }
+    // U = P_xz Lₛ⁻ᵀ (row by row, in place), x̂ = x⁻ + U t.
+    for r in 0..N {
+        let row = &mut b.pxz[r];
+        for c in 0..6 {
+            let mut v = row[c];
+            for k in 0..c {
+                v -= row[k] * ls[c][k];
+            }
+            row[c] = v * linv[c];
+        }
+        let mut dx = Lanes::ZERO;
+        for c in 0..6 {
+            dx += row[c] * t[c];
+        }
+        b.x[r] += dx;
+    }
+    // P = P⁻ − U Uᵀ.
+    for i in 0..N {
+        let ui = b.pxz[i];
+        for j in 0..=i {
+            let uj = &b.pxz[j];
+            let mut v = Lanes::ZERO;
+            for c in 0..6 {
+                v += ui[c] * uj[c];
+            }
+            b.p[i][j] -= v;
+        }
+    }
+    // Hygiene: normalise the quaternion; P is symmetric by construction.
+    let n = (b.x[6] * b.x[6] + b.x[7] * b.x[7] + b.x[8] * b.x[8] + b.x[9] * b.x[9]).sqrt();
+    for k in 6..10 {
+        b.x[k] = b.x[k] / n;
+    }
+    let mut sum = Lanes::ZERO;
+    for v in &b.x {
+        sum += *v;
+    }
+    for i in 0..N {
+        for j in 0..=i {
+            sum += b.p[i][j];
+        }
+    }
+    st.finite = sum.finite();
+    st
+}
