@@ -26,7 +26,18 @@ fn run<const N: usize, const L: usize>(steps: u64) {
     let mut x = SVector::<f64, N>::zeros();
     x[6] = 1.0;
     x[12] = -9.80665;
-    let p = SMatrix::<f64, N, N>::identity() * 1e-4;
+    let sd = [0.01, 0.01, 1e-4, 0.05, 1e-3, 3e-3, 5e-3, 0.03, 1e-3];
+    let len = [3, 3, 4, 3, 3, 3, 3, 3, 3];
+    let d: Vec<f64> = sd
+        .iter()
+        .zip(len)
+        .flat_map(|(s, n)| std::iter::repeat_n(s * s, n))
+        .collect();
+    let p = if std::env::var("IDENTITY_P0").is_ok() {
+        SMatrix::<f64, N, N>::identity() * 1e-4
+    } else {
+        SMatrix::from_diagonal(&SVector::from_fn(|i, _| d[i]))
+    };
     let w = MerweScaled::default()
         .sigma_set::<N>()
         .unwrap()
@@ -40,6 +51,11 @@ fn run<const N: usize, const L: usize>(steps: u64) {
         bad += usize::from(st.error(0, k).is_some());
     }
     let el = t.elapsed().as_secs_f64();
+    let c = f.covariance(0);
+    let sub = c.iter().filter(|v| v.is_subnormal()).count();
+    let zero = c.iter().filter(|v| **v == 0.0).count();
+    let tiny = c.iter().filter(|v| v.abs() < 1e-200 && **v != 0.0).count();
+    eprintln!("P entries: {sub} subnormal, {tiny} below 1e-200, {zero} zero");
     println!(
         "n={N} L={L} isa={}: {:.1} ns per realisation-step (bad {bad})",
         f.isa().name(),

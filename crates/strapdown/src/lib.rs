@@ -7,6 +7,7 @@
 //! | [`integrate`] | plain strapdown integration of IMU samples (`filter = "none"`) | spec §7a |
 //! | [`StrapdownProcess`], [`ImuMeasurement`] | the 16- and 28-state process and measurement models, as `sins-ukf` models | eqs. (6), (8); spec §4 |
 //! | [`normalise_quaternion`] | the post-update hook of the additive quaternion | spec §5 step 3 |
+//! | [`fast::FastUkf`] | the paper-mode UKF restructured (exactly) for these models, several realisations per SIMD register, run-time instruction-set dispatch | spec §5, eqs. (6), (8) |
 //!
 //! # Conventions
 //!

@@ -6,7 +6,7 @@
 //! [`FastUkf::step`] is spec §5's predict + update + hygiene for every
 //! lane, for the paper integrator ([`Integrator::Paper`](crate::Integrator))
 //! and any symmetric sigma set (scaled, Julier, cubature:
-//! [`SigmaSet::symmetric_weights`]). It computes the same thing as
+//! [`SigmaSet::symmetric_weights`](sins_ukf::SigmaSet::symmetric_weights)). It computes the same thing as
 //! [`sins_ukf::Ukf`] with [`StrapdownProcess`] and [`ImuMeasurement`], in a
 //! different order; the tests hold it to the reference to 1e-9 relative
 //! over 60 s.
