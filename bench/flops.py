@@ -19,9 +19,11 @@ def predict(n):
     f = {"cholesky of P": chol(n, n)}
     ev = PHI
     for i in range(NL):
-        ev += 3 * (16 - max(i, 6)) + 2 * PHI + 3 * NQ
-    f["33 evaluations of phi (+ sigma points)"] = ev
-    f["mean, C (7x7)"] = 5 * NQ + NQ + 28 * (4 * 2 * NL + 4)
+        # sigma points, two evaluations, deviations from the centre, D
+        ev += 3 * (16 - max(i, 6)) + 2 * PHI + 2 * NQ + NQ
+    f["33 evaluations of phi (+ sigma points, deviations)"] = ev
+    # s1 += e+ + e-, s2 += e+ e+^T + e- e-^T (28 entries), then mean and C
+    f["mean, C (7x7)"] = NL * (2 * NQ + 28 * 4) + 2 * NQ + 28 * 4
     f["G = F W gamma L D^T (n x 7)"] = sum(min(r + 1, NL) * NQ * 2 + NQ for r in range(n)) + 3 * NQ * 2
     lin = 6 * 6 + (n - 3) * 3 * 2
     adds = 0

@@ -133,7 +133,10 @@ pub(super) fn predict<const N: usize, const L: usize>(
     let mut u0 = [Lanes::ZERO; 10];
     u0.copy_from_slice(&b.x[6..16]);
     let phi0 = phi(&u0, prm);
-    let mut sum = [Lanes::ZERO; NQ];
+    // Deviations from the centre value, e = φ(χ) − φ(x̂) (small: no
+    // cancellation), summed on the fly: s1 = Σ e, s2 = Σ e eᵀ (lower).
+    let mut s1 = [Lanes::ZERO; NQ];
+    let mut s2 = [[Lanes::ZERO; NQ]; NQ];
     for i in 0..NL {
         let mut up = u0;
         let mut um = u0;
@@ -144,33 +147,33 @@ pub(super) fn predict<const N: usize, const L: usize>(
         }
         let fp = phi(&up, prm);
         let fm = phi(&um, prm);
+        let mut ep = [Lanes::ZERO; NQ];
+        let mut em = [Lanes::ZERO; NQ];
         for k in 0..NQ {
-            sum[k] += fp[k] + fm[k];
+            ep[k] = fp[k] - phi0[k];
+            em[k] = fm[k] - phi0[k];
+            s1[k] += ep[k] + em[k];
             b.d[i][k] = fp[k] - fm[k];
         }
-        b.phi[2 * i] = fp;
-        b.phi[2 * i + 1] = fm;
+        for k in 0..NQ {
+            for m in 0..=k {
+                s2[k][m] += ep[k] * ep[m] + em[k] * em[m];
+            }
+        }
     }
-    // Columns i ≥ 16 (N = 28): both points give φ(x).
-    let far = 2.0 * w * (N - NL) as f64;
+    // The mean: φ̄ = φ(x̂) + ē, ē = W s1 (the centre and the columns i ≥ 16
+    // have e = 0). C = Σ W_c,i (eᵢ − ē)(eᵢ − ē)ᵀ = W s2 + (ΣW_c − 2) ē ēᵀ.
+    let mut ebar = [Lanes::ZERO; NQ];
     let mut mean = [Lanes::ZERO; NQ];
     for k in 0..NQ {
-        mean[k] = phi0[k] * prm.sigma.wm0 + sum[k] * w + phi0[k] * far;
+        ebar[k] = s1[k] * w;
+        mean[k] = phi0[k] + ebar[k];
     }
-    // C (7 × 7, lower).
-    let mut e0 = [Lanes::ZERO; NQ];
-    for k in 0..NQ {
-        e0[k] = phi0[k] - mean[k];
-    }
+    let wc_rest = prm.sigma.wc0 + 2.0 * w * N as f64 - 2.0;
     let mut c = [[Lanes::ZERO; NQ]; NQ];
-    let c0 = prm.sigma.wc0 + far;
     for k in 0..NQ {
         for m in 0..=k {
-            let mut s = Lanes::ZERO;
-            for f in &b.phi[..2 * NL] {
-                s += (f[k] - mean[k]) * (f[m] - mean[m]);
-            }
-            c[k][m] = e0[k] * e0[m] * c0 + s * w;
+            c[k][m] = s2[k][m] * w + ebar[k] * ebar[m] * wc_rest;
         }
     }
     // M = W γ Σᵢ Lᵢ Dᵢᵀ (N × 7), then G = F M.

@@ -10,9 +10,11 @@
 
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// `L` lanes of `f64`.
+/// `L` lanes of `f64`, aligned to 32 bytes (with 4 or 8 lanes a value is one
+/// or two whole AVX registers and never straddles a cache line when its
+/// container is 64-byte aligned).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(transparent)]
+#[repr(C, align(32))]
 pub struct Lanes<const L: usize>(pub [f64; L]);
 
 impl<const L: usize> Default for Lanes<L> {
