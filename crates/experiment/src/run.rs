@@ -205,18 +205,13 @@ pub fn run(
                 let indices: Vec<u64> = (g * GROUP..((g + 1) * GROUP).min(runs)).collect();
                 match path {
                     Some(isa) => {
-                        // Batches of the ISA's lane count; a short remainder
-                        // runs in 4 lanes. Summed in index order as below.
-                        let mut rest = &indices[..];
-                        while !rest.is_empty() {
-                            let lanes = if rest.len() > 4 { isa.lanes() } else { 4 };
-                            let (batch, tail) = rest.split_at(rest.len().min(lanes));
-                            for (&i, r) in
-                                batch.iter().zip(fast_batch(sc, seed, batch, isa, observer))
-                            {
-                                add(i, r);
-                            }
-                            rest = tail;
+                        // A group is one batch (`fast_batch` picks the lane
+                        // count). Summed in index order as below.
+                        for (&i, r) in indices
+                            .iter()
+                            .zip(fast_batch(sc, seed, &indices, isa, observer))
+                        {
+                            add(i, r);
                         }
                     }
                     None => {
@@ -272,7 +267,7 @@ pub fn run(
         diverged,
         filter_wall_s,
         nees_pos_bounds: consistency::nees_bounds(3, ok as usize, 0.95),
-        implementation: implementation(sc),
+        implementation: implementation_name(path),
     })
 }
 
@@ -294,13 +289,18 @@ fn fast_path(sc: &Scenario) -> Option<Isa> {
 /// `"fast-<isa>-x<lanes>"` (`sins_strapdown::fast`, e.g. `fast-avx512-x8`).
 #[must_use]
 pub fn implementation(sc: &Scenario) -> String {
-    match fast_path(sc) {
+    implementation_name(fast_path(sc))
+}
+
+fn implementation_name(path: Option<Isa>) -> String {
+    match path {
         Some(isa) => format!("fast-{}-x{}", isa.name(), isa.lanes()),
         None => "reference".into(),
     }
 }
 
-/// The realisations `indices` (at most `isa.lanes()`) on the fast path.
+/// The realisations `indices` (at most [`GROUP`] = 8, [`Isa::lanes`]) on
+/// the fast path: 8 lanes, or 4 for a short remainder of ≤ 4.
 fn fast_batch(
     sc: &Scenario,
     seed: u64,
@@ -308,6 +308,7 @@ fn fast_batch(
     isa: Isa,
     observer: &dyn Observer,
 ) -> Vec<Result<Vec<f64>, Divergence>> {
+    debug_assert!(indices.len() as u64 <= GROUP);
     match (sc.states, indices.len() > 4) {
         (28, true) => fast_lanes::<28, 8>(sc, seed, indices, isa, observer),
         (28, false) => fast_lanes::<28, 4>(sc, seed, indices, isa, observer),

@@ -9,58 +9,32 @@
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{SMatrix, SVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
 use sins_strapdown::fast::{FastUkf, Isa};
-use sins_strapdown::{
-    GRAVITY_NED, ImuMeasurement, Integrator, ProcessNoise, StrapdownProcess, normalise_quaternion,
-};
+use sins_strapdown::normalise_quaternion;
 use sins_ukf::{MerweScaled, Options, SigmaScheme, Ukf};
 
 const DT: f64 = 0.001;
 
-fn process() -> StrapdownProcess {
-    StrapdownProcess {
-        integrator: Integrator::Paper,
-        gravity: GRAVITY_NED,
-        noise: ProcessNoise {
-            r: 0.0,
-            v: 0.0,
-            q: 1e-12,
-            a: 1e-2,
-            w: 1e-4,
-            sa: 0.0,
-            sw: 0.0,
-            ba: 0.0,
-            bw: 0.0,
-        },
-    }
-}
+#[path = "../tests/support/mod.rs"]
+mod support;
+use support::{ACCEL_N, GYRO_N, level_start, p0, process};
 
-fn meas() -> ImuMeasurement {
-    ImuMeasurement::from_densities(&Vector3::repeat(0.0026), &Vector3::repeat(8.7e-4), DT)
+fn meas() -> sins_strapdown::ImuMeasurement {
+    support::meas(DT)
 }
 
 fn start<const N: usize>() -> (SVector<f64, N>, SMatrix<f64, N, N>) {
-    let mut x = SVector::<f64, N>::zeros();
-    x[6] = 1.0;
-    x[12] = -9.806_65;
-    let sd = [0.01, 0.01, 1e-4, 0.05, 1e-3, 3e-3, 5e-3, 0.03, 1e-3];
-    let len = [3, 3, 4, 3, 3, 3, 3, 3, 3];
-    let d: Vec<f64> = sd
-        .iter()
-        .zip(len)
-        .flat_map(|(s, n)| std::iter::repeat_n(s * s, n))
-        .collect();
-    (x, SMatrix::from_diagonal(&SVector::from_fn(|i, _| d[i])))
+    (level_start::<N>(), p0::<N>())
 }
 
 /// 1 000 noisy samples of 20 m/s² north, level, turning slowly; cycled.
 fn samples() -> Vec<[f64; 6]> {
     let mut rng = ChaCha12Rng::seed_from_u64(7);
-    let (sa, sw) = (0.0026 / DT.sqrt(), 8.7e-4 / DT.sqrt());
+    let (sa, sw) = (ACCEL_N / DT.sqrt(), GYRO_N / DT.sqrt());
     (0..1000)
         .map(|_| {
             let mut n = || -> f64 { StandardNormal.sample(&mut rng) };

@@ -2,12 +2,13 @@
 //! check: 20 steps from a fixed start with fixed measurements; prints the
 //! final state and standard deviations of the reference UKF and of the fast
 //! path as JSON. `cargo run --release -p sins-strapdown --example crosscheck`.
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{SMatrix, SVector};
 use sins_strapdown::fast::FastUkf;
-use sins_strapdown::{
-    GRAVITY_NED, ImuMeasurement, Integrator, ProcessNoise, StrapdownProcess, normalise_quaternion,
-};
+use sins_strapdown::normalise_quaternion;
 use sins_ukf::{MerweScaled, Options, SigmaScheme, Ukf};
+
+#[path = "../tests/support/mod.rs"]
+mod support;
 
 const DT: f64 = 0.001;
 const STEPS: usize = 20;
@@ -25,38 +26,10 @@ fn z(k: usize) -> [f64; 6] {
     ]
 }
 
-fn start<const N: usize>() -> (SVector<f64, N>, SMatrix<f64, N, N>) {
-    let mut x = SVector::<f64, N>::zeros();
-    x[6] = 1.0;
-    x[12] = -9.806_65;
-    let sd = [0.01, 0.01, 1e-4, 0.05, 1e-3, 3e-3, 5e-3, 0.03, 1e-3];
-    let len = [3, 3, 4, 3, 3, 3, 3, 3, 3];
-    let d: Vec<f64> = sd
-        .iter()
-        .zip(len)
-        .flat_map(|(s, n)| std::iter::repeat_n(s * s, n))
-        .collect();
-    (x, SMatrix::from_diagonal(&SVector::from_fn(|i, _| d[i])))
-}
-
 fn run<const N: usize>() -> String {
-    let pr = StrapdownProcess {
-        integrator: Integrator::Paper,
-        gravity: GRAVITY_NED,
-        noise: ProcessNoise {
-            r: 0.0,
-            v: 0.0,
-            q: 1e-12,
-            a: 1e-2,
-            w: 1e-4,
-            sa: 0.0,
-            sw: 0.0,
-            ba: 0.0,
-            bw: 0.0,
-        },
-    };
-    let m = ImuMeasurement::from_densities(&Vector3::repeat(0.0026), &Vector3::repeat(8.7e-4), DT);
-    let (x0, p0) = start::<N>();
+    let pr = support::process();
+    let m = support::meas(DT);
+    let (x0, p0) = (support::level_start::<N>(), support::p0::<N>());
     let set = MerweScaled::default().sigma_set::<N>().unwrap();
     let mut fast = FastUkf::<N, 1>::new(&pr, &m, set.symmetric_weights(), DT, &x0, &p0).unwrap();
     let mut f = Ukf::new(x0, p0, set)

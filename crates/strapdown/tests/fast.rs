@@ -11,60 +11,19 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
 use sins_strapdown::fast::{FastUkf, Isa};
-use sins_strapdown::{
-    GRAVITY_NED, ImuMeasurement, Integrator, ProcessNoise, StrapdownProcess, normalise_quaternion,
-};
+use sins_strapdown::{Integrator, normalise_quaternion};
 use sins_ukf::{Cubature, JulierSymmetric, MerweScaled, Options, SigmaScheme, SigmaSet, Ukf};
 
-fn process() -> StrapdownProcess {
-    StrapdownProcess {
-        integrator: Integrator::Paper,
-        gravity: GRAVITY_NED,
-        noise: ProcessNoise {
-            r: 0.0,
-            v: 0.0,
-            q: 1e-12,
-            a: 1e-2,
-            w: 1e-4,
-            sa: 0.0,
-            sw: 0.0,
-            ba: 0.0,
-            bw: 0.0,
-        },
-    }
-}
-
-const ACCEL_N: f64 = 0.0026; // m/s²/√Hz
-const GYRO_N: f64 = 8.7e-4; // rad/s/√Hz
+mod support;
+use support::{ACCEL_N, GYRO_N, level_start, meas, p0, p0_sd, process};
 
 /// Realisation `lane`'s start: the paper's P₀ groups, a random initial
 /// error, and (28 states) random scale factors and biases.
 fn start<const N: usize>(lane: u64) -> (SVector<f64, N>, SMatrix<f64, N, N>, [f64; 12]) {
     let mut rng = ChaCha12Rng::seed_from_u64(lane);
     let mut n = || -> f64 { StandardNormal.sample(&mut rng) };
-    let mut sd = [0.0; 28];
-    let groups = [
-        (0, 3, 0.01),
-        (3, 3, 0.01),
-        (6, 4, 1e-4),
-        (10, 3, 0.05),
-        (13, 3, 1e-3),
-        (16, 3, 3e-3),
-        (19, 3, 5e-3),
-        (22, 3, 0.03),
-        (25, 3, 1e-3),
-    ];
-    for (s, len, v) in groups {
-        for v2 in &mut sd[s..s + len] {
-            *v2 = v;
-        }
-    }
-    let f0 = [0.0, 0.0, -9.806_65];
-    let mut x = SVector::<f64, N>::zeros();
-    x[6] = 1.0;
-    for i in 0..3 {
-        x[10 + i] = f0[i];
-    }
+    let sd = p0_sd();
+    let mut x = level_start::<N>();
     for i in 0..16 {
         x[i] += sd[i] * n();
     }
@@ -73,8 +32,7 @@ fn start<const N: usize>(lane: u64) -> (SVector<f64, N>, SMatrix<f64, N, N>, [f6
     for (i, e) in errs.iter_mut().enumerate() {
         *e = sd[16 + i] * n();
     }
-    let p = SMatrix::<f64, N, N>::from_diagonal(&SVector::from_fn(|i, _| sd[i] * sd[i]));
-    (x, p, errs)
+    (x, p0::<N>(), errs)
 }
 
 /// The IMU samples of lane `lane`: 20 m/s² north while turning slowly, with
@@ -122,10 +80,6 @@ impl Samples {
         }
         z
     }
-}
-
-fn meas(dt: f64) -> ImuMeasurement {
-    ImuMeasurement::from_densities(&Vector3::repeat(ACCEL_N), &Vector3::repeat(GYRO_N), dt)
 }
 
 /// Worst relative differences (state, σ) of `L` fast lanes against `L`
@@ -191,6 +145,22 @@ fn merwe<const N: usize>() -> SigmaSet<N> {
     MerweScaled::default().sigma_set::<N>().unwrap()
 }
 
+/// `L` fast paper-mode filters (scaled sigma points) at `(x, p)`.
+fn fast_at<const N: usize, const L: usize>(
+    dt: f64,
+    x: &SVector<f64, N>,
+    p: &SMatrix<f64, N, N>,
+) -> Option<FastUkf<N, L>> {
+    FastUkf::new(
+        &process(),
+        &meas(dt),
+        merwe::<N>().symmetric_weights(),
+        dt,
+        x,
+        p,
+    )
+}
+
 #[test]
 fn agrees_with_reference_16_over_60_s() {
     let (dx, ds) = compare::<16, 4>(merwe(), 0.01, 6000);
@@ -246,16 +216,9 @@ fn agrees_for_other_symmetric_sets() {
 fn run_lanes<const N: usize, const L: usize>(isa: Isa, steps: u64) -> Vec<Vec<u64>> {
     let dt = 0.01;
     let starts: Vec<_> = (0..L as u64).map(start::<N>).collect();
-    let mut f = FastUkf::<N, L>::new(
-        &process(),
-        &meas(dt),
-        merwe::<N>().symmetric_weights(),
-        dt,
-        &starts[0].0,
-        &starts[0].1,
-    )
-    .unwrap()
-    .with_isa(isa);
+    let mut f = fast_at::<N, L>(dt, &starts[0].0, &starts[0].1)
+        .unwrap()
+        .with_isa(isa);
     for (j, s) in starts.iter().enumerate() {
         f.set_lane(j, &s.0, &s.1);
     }
@@ -309,15 +272,7 @@ fn lanes_and_instruction_sets_are_bit_identical() {
 fn a_failing_lane_is_flagged_alone() {
     let dt = 0.01;
     let (x, p, _) = start::<16>(0);
-    let mut f = FastUkf::<16, 4>::new(
-        &process(),
-        &meas(dt),
-        merwe::<16>().symmetric_weights(),
-        dt,
-        &x,
-        &p,
-    )
-    .unwrap();
+    let mut f = fast_at::<16, 4>(dt, &x, &p).unwrap();
     let mut bad = p;
     bad[(4, 4)] = -1.0;
     f.set_lane(2, &x, &bad);
@@ -332,15 +287,7 @@ fn a_failing_lane_is_flagged_alone() {
         "predict at step 1: the state covariance is not positive definite"
     );
     // The healthy lanes go on exactly as if lane 2 had never been there.
-    let mut g = FastUkf::<16, 4>::new(
-        &process(),
-        &meas(dt),
-        merwe::<16>().symmetric_weights(),
-        dt,
-        &x,
-        &p,
-    )
-    .unwrap();
+    let mut g = fast_at::<16, 4>(dt, &x, &p).unwrap();
     g.step(&z);
     for _ in 0..50 {
         let a = f.step(&z);
@@ -373,15 +320,5 @@ fn unsupported_configurations_are_refused() {
         .unwrap();
     assert!(simplex.symmetric_weights().is_none());
     let (x7, p7) = (SVector::<f64, 7>::zeros(), SMatrix::<f64, 7, 7>::identity());
-    assert!(
-        FastUkf::<7, 4>::new(
-            &process(),
-            &meas(dt),
-            merwe::<7>().symmetric_weights(),
-            dt,
-            &x7,
-            &p7
-        )
-        .is_none()
-    );
+    assert!(fast_at::<7, 4>(dt, &x7, &p7).is_none());
 }

@@ -7,6 +7,8 @@ use sins_attitude::{EulerAngles, error_angle, exact_step};
 use sins_strapdown::*;
 use sins_ukf::{Measurement, MerweScaled, Process, SigmaScheme, Ukf};
 
+mod support;
+
 fn level() -> UnitQuaternion<f64> {
     UnitQuaternion::identity()
 }
@@ -491,22 +493,7 @@ fn a_16_state_ukf_runs_on_noise_free_paper_data() {
     // integrator's, not the filter's.
     let traj = paper_trajectory();
     let dt = 0.01;
-    let noise = ProcessNoise {
-        r: 0.0,
-        v: 0.0,
-        q: 1e-12,
-        a: 1e-2,
-        w: 1e-4,
-        sa: 0.0,
-        sw: 0.0,
-        ba: 0.0,
-        bw: 0.0,
-    };
-    let process = StrapdownProcess {
-        integrator: Integrator::Paper,
-        gravity: GRAVITY_NED,
-        noise,
-    };
+    let process = support::process();
     let meas = ImuMeasurement::from_densities(&Vector3::repeat(1e-4), &Vector3::repeat(1e-6), dt);
     let s0 = traj.sample(0.0);
     let mut x0 = State16::zeros();

@@ -178,7 +178,7 @@ impl<const L: usize> Status<L> {
 
 /// The constants of one step, the same for every lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Params {
+pub(crate) struct Params {
     dt: f64,
     g: [f64; 3],
     /// `Q` diagonal (already times `dt`).
