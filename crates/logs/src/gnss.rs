@@ -16,7 +16,7 @@ use nalgebra::{Matrix3, Vector3};
 use sins_earth::Geodetic;
 
 use crate::error::LogError;
-use crate::lines::{Lines, numbers};
+use crate::lines::{Increasing, Lines, header_columns, numbers};
 pub use crate::rtklib::{GnssRecord, Quality};
 
 /// Header of the project's GNSS CSV (written by `sins simulate`).
@@ -97,28 +97,7 @@ fn read_text<R: Read>(
     };
     let (n0, text) = head?;
     let (format, names, cols, mut pending) = if text.contains(',') {
-        let names: Vec<String> = text.split(',').map(|s| s.trim().to_owned()).collect();
-        let cols: Vec<Option<usize>> = CSV_COLUMNS
-            .iter()
-            .map(|c| names.iter().position(|n| n == c))
-            .collect();
-        let missing: Vec<&str> = CSV_COLUMNS
-            .iter()
-            .zip(&cols)
-            .filter(|(c, i)| i.is_none() && **c != "t")
-            .map(|(c, _)| *c)
-            .collect();
-        if !missing.is_empty() {
-            return Err(LogError::at(
-                path,
-                Some(n0),
-                format!(
-                    "not a GNSS header: the column(s) {} are missing (expected {})",
-                    missing.join(", "),
-                    CSV_COLUMNS.join(",")
-                ),
-            ));
-        }
+        let (names, cols) = header_columns(&text, &CSV_COLUMNS, "t", "GNSS", path, n0)?;
         let cols: Vec<usize> = cols.iter().skip(1).map(|c| c.unwrap_or(0)).collect();
         (GnssFormat::Csv, names, cols, None)
     } else {
@@ -146,7 +125,7 @@ fn read_text<R: Read>(
     };
     let sep = (format == GnssFormat::Csv).then_some(',');
     let mut out: Vec<GnssRecord> = Vec::new();
-    let mut last: Option<(usize, f64)> = None;
+    let mut last = Increasing::default();
     loop {
         let (n, text) = match pending.take() {
             Some(p) => p,
@@ -166,24 +145,7 @@ fn read_text<R: Read>(
         }
         let at = |i: usize| v[cols[i]];
         let rec = gnss_record(format, names.len() == 13, &at, path, n)?;
-        if let Some((ln, t0)) = last
-            && rec.t <= t0
-        {
-            let what = if rec.t == t0 {
-                "repeats"
-            } else {
-                "goes back from"
-            };
-            return Err(LogError::at(
-                path,
-                Some(n),
-                format!(
-                    "the epoch {} {what} {t0} (line {ln}): time must increase strictly",
-                    rec.t
-                ),
-            ));
-        }
-        last = Some((n, rec.t));
+        last.check(rec.t, n, "epoch", path)?;
         out.push(rec);
     }
     let base = match format {

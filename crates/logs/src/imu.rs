@@ -7,7 +7,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use crate::error::LogError;
-use crate::lines::{Lines, numbers};
+use crate::lines::{Increasing, Lines, numbers};
 
 /// Header of a rates CSV: `t` (s), specific force (m/s²), rate (rad/s),
 /// sensor or body axes FRD.
@@ -66,7 +66,7 @@ pub struct ImuReader<R> {
     cols: [usize; 7],
     names: Vec<String>,
     pending: Option<(usize, String)>,
-    last_t: Option<(usize, f64)>,
+    last_t: Increasing,
 }
 
 impl ImuReader<BufReader<File>> {
@@ -125,7 +125,7 @@ impl<R: BufRead> ImuReader<R> {
                 cols,
                 names,
                 pending: None,
-                last_t: None,
+                last_t: Increasing::default(),
             });
         }
         let fields = text.split_whitespace().count();
@@ -148,7 +148,7 @@ impl<R: BufRead> ImuReader<R> {
                 cols: [0, 4, 5, 6, 1, 2, 3],
                 names,
                 pending: Some((n, text)),
-                last_t: None,
+                last_t: Increasing::default(),
             });
         }
         Err(LogError::at(
@@ -189,24 +189,7 @@ impl<R: BufRead> ImuReader<R> {
             accel: Vector3::new(v[c[1]], v[c[2]], v[c[3]]),
             gyro: Vector3::new(v[c[4]], v[c[5]], v[c[6]]),
         };
-        if let Some((ln, t0)) = self.last_t
-            && r.t <= t0
-        {
-            let what = if r.t == t0 {
-                "repeats"
-            } else {
-                "goes back from"
-            };
-            return Err(LogError::at(
-                path,
-                Some(n),
-                format!(
-                    "the time stamp {} {what} {t0} (line {ln}): time must increase strictly",
-                    r.t
-                ),
-            ));
-        }
-        self.last_t = Some((n, r.t));
+        self.last_t.check(r.t, n, "time stamp", path)?;
         Ok(r)
     }
 }

@@ -124,3 +124,69 @@ pub(crate) fn numbers(
     }
     Ok(out)
 }
+
+/// The header `text` (comma-separated names) against the columns a format
+/// expects: each expected column's index, or `None` for an `optional` one
+/// that is absent; an error at `line` naming the missing ones (`what`:
+/// "GNSS", "truth", …).
+pub(crate) fn header_columns(
+    text: &str,
+    expected: &[&str],
+    optional: &str,
+    what: &str,
+    path: &Path,
+    line: usize,
+) -> Result<(Vec<String>, Vec<Option<usize>>), LogError> {
+    let names: Vec<String> = text.split(',').map(|s| s.trim().to_owned()).collect();
+    let cols: Vec<Option<usize>> = expected
+        .iter()
+        .map(|c| names.iter().position(|n| n == c))
+        .collect();
+    let missing: Vec<&str> = expected
+        .iter()
+        .zip(&cols)
+        .filter(|(c, i)| i.is_none() && **c != optional)
+        .map(|(c, _)| *c)
+        .collect();
+    if !missing.is_empty() {
+        return Err(LogError::at(
+            path,
+            Some(line),
+            format!(
+                "not a {what} header: the column(s) {} are missing (expected {})",
+                missing.join(", "),
+                expected.join(",")
+            ),
+        ));
+    }
+    Ok((names, cols))
+}
+
+/// Time stamps that must increase strictly, with the line of the last one.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Increasing(Option<(usize, f64)>);
+
+impl Increasing {
+    /// Accepts `t` at `line`, or an error naming both lines (`noun`: "time
+    /// stamp", "epoch").
+    pub(crate) fn check(
+        &mut self,
+        t: f64,
+        line: usize,
+        noun: &str,
+        path: &Path,
+    ) -> Result<(), LogError> {
+        if let Some((ln, t0)) = self.0
+            && t <= t0
+        {
+            let what = if t == t0 { "repeats" } else { "goes back from" };
+            return Err(LogError::at(
+                path,
+                Some(line),
+                format!("the {noun} {t} {what} {t0} (line {ln}): time must increase strictly"),
+            ));
+        }
+        self.0 = Some((line, t));
+        Ok(())
+    }
+}

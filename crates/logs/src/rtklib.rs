@@ -23,7 +23,7 @@ use nalgebra::{Matrix3, Vector3};
 use sins_earth::Geodetic;
 
 use crate::error::LogError;
-use crate::lines::Lines;
+use crate::lines::{Increasing, Lines};
 
 /// GPS seconds since 1980-01-06T00:00:00 of a GPST calendar date and time.
 ///
@@ -124,7 +124,7 @@ pub struct PosReader<R> {
     ecef: bool,
     time: Option<Time>,
     velocity: bool,
-    last_t: Option<(usize, f64)>,
+    last_t: Increasing,
 }
 
 impl PosReader<BufReader<File>> {
@@ -199,7 +199,7 @@ impl<R: BufRead> PosReader<R> {
             ecef,
             time: None,
             velocity,
-            last_t: None,
+            last_t: Increasing::default(),
         })
     }
 
@@ -291,15 +291,7 @@ impl<R: BufRead> PosReader<R> {
                 None => neu_to_ned(vv, vc),
             }
         });
-        if let Some((ln, t0)) = self.last_t
-            && t <= t0
-        {
-            let what = if t == t0 { "repeats" } else { "goes back from" };
-            return Err(err(format!(
-                "the epoch {t} {what} {t0} (line {ln}): time must increase strictly"
-            )));
-        }
-        self.last_t = Some((n, t));
+        self.last_t.check(t, n, "epoch", &path)?;
         Ok(GnssRecord {
             t,
             pos,

@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use sins_earth::Geodetic;
 
 use crate::error::LogError;
-use crate::lines::{Lines, numbers};
+use crate::lines::{Increasing, Lines, header_columns, numbers};
 
 /// Header of a truth CSV (`t_gps_s` optional): time (s), GPS time (s since
 /// 1980-01-06, continuous), geodetic position (degrees, m), NED velocity
@@ -63,7 +63,7 @@ pub struct TruthReader<R> {
     cols: Vec<Option<usize>>,
     names: Vec<String>,
     pending: Option<(usize, String)>,
-    last_t: Option<(usize, f64)>,
+    last_t: Increasing,
 }
 
 impl TruthReader<BufReader<File>> {
@@ -84,35 +84,14 @@ impl<R: BufRead> TruthReader<R> {
         };
         let (n, text) = first?;
         if text.contains(',') {
-            let names: Vec<String> = text.split(',').map(|s| s.trim().to_owned()).collect();
-            let cols: Vec<Option<usize>> = COLUMNS
-                .iter()
-                .map(|c| names.iter().position(|n| n == c))
-                .collect();
-            let missing: Vec<&str> = COLUMNS
-                .iter()
-                .zip(&cols)
-                .filter(|(c, i)| i.is_none() && **c != "t_gps_s")
-                .map(|(c, _)| *c)
-                .collect();
-            if !missing.is_empty() {
-                return Err(LogError::at(
-                    path,
-                    Some(n),
-                    format!(
-                        "not a truth header: the column(s) {} are missing (expected {})",
-                        missing.join(", "),
-                        COLUMNS.join(",")
-                    ),
-                ));
-            }
+            let (names, cols) = header_columns(&text, &COLUMNS, "t_gps_s", "truth", path, n)?;
             return Ok(Self {
                 lines,
                 format: TruthFormat::Csv,
                 cols,
                 names,
                 pending: None,
-                last_t: None,
+                last_t: Increasing::default(),
             });
         }
         if text.split_whitespace().count() == 11 && numbers(&text, None, &[], path, n).is_ok() {
@@ -137,7 +116,7 @@ impl<R: BufRead> TruthReader<R> {
                 cols: Vec::new(),
                 names,
                 pending: Some((n, text)),
-                last_t: None,
+                last_t: Increasing::default(),
             });
         }
         Err(LogError::at(
@@ -214,24 +193,7 @@ impl<R: BufRead> TruthReader<R> {
             vel: Vector3::new(rest[3], rest[4], rest[5]),
             roll_pitch_yaw: Vector3::new(rest[6], rest[7], rest[8]).map(f64::to_radians),
         };
-        if let Some((ln, t0)) = self.last_t
-            && r.t <= t0
-        {
-            let what = if r.t == t0 {
-                "repeats"
-            } else {
-                "goes back from"
-            };
-            return Err(LogError::at(
-                path,
-                Some(n),
-                format!(
-                    "the time stamp {} {what} {t0} (line {ln}): time must increase strictly",
-                    r.t
-                ),
-            ));
-        }
-        self.last_t = Some((n, r.t));
+        self.last_t.check(r.t, n, "time stamp", path)?;
         Ok(r)
     }
 }
