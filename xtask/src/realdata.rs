@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
 use serde_json::{Value, json};
-use sins_experiment::realdata::aided::{AidedRun, EpochError, navigate_aided};
+use sins_experiment::realdata::aided::{AidedOptions, AidedRun, EpochError, navigate_aided};
 use sins_experiment::{Overrides, Scenario};
 
 use crate::paper::check::compare;
@@ -94,12 +94,12 @@ fn run_all(root: &Path, m: &Manifest) -> Result<(Vec<Done>, Vec<f64>)> {
         for (vi, v) in m.variant.iter().enumerate() {
             let sc = Scenario::from_file_with(&path, &overrides(&[&s.set, &v.set]))
                 .with_context(|| format!("{} / {}", s.label, v.label))?;
-            let run = navigate_aided(&sc, false)
+            let run = navigate_aided(&sc, AidedOptions::default())
                 .map_err(|e| anyhow::anyhow!("{} / {}: {e}", s.label, v.label))?;
             if si == 0 && vi == 0 {
                 timings.push(run.summary.wall_s);
                 for _ in 1..TIMED_RUNS {
-                    let again = navigate_aided(&sc, false)
+                    let again = navigate_aided(&sc, AidedOptions::default())
                         .map_err(|e| anyhow::anyhow!("timing run: {e}"))?;
                     timings.push(again.summary.wall_s);
                 }

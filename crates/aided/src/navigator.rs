@@ -264,14 +264,7 @@ where
     /// position block seen through `H_r = [I | 0 | [(C l)×]]`.
     #[must_use]
     pub fn antenna(&self) -> (Geodetic, Matrix3<f64>) {
-        let x = self.filter.state();
-        let p = self.filter.covariance();
-        let mut h = SMatrix::<f64, 3, D>::zeros();
-        h.fixed_view_mut::<3, 3>(0, idx::R)
-            .copy_from(&Matrix3::identity());
-        h.fixed_view_mut::<3, 3>(0, idx::PSI)
-            .copy_from(&(x.nav.att * self.lever).cross_matrix());
-        (antenna_position(x, &self.lever), h * p * h.transpose())
+        antenna_of(self.filter.state(), &self.filter.covariance(), &self.lever)
     }
 
     /// The filter itself.
@@ -279,6 +272,28 @@ where
     pub fn filter(&self) -> &F {
         &self.filter
     }
+
+    /// The filter itself, to change (a smoother's marks, say).
+    pub fn filter_mut(&mut self) -> &mut F {
+        &mut self.filter
+    }
+}
+
+/// The antenna position of a state and its NED covariance (m²), for the
+/// IMU → antenna lever arm `lever` (body axes, m): the position block seen
+/// through `H_r = [I | 0 | [(C l)×]]`.
+#[must_use]
+pub fn antenna_of<const D: usize>(
+    x: &InsState,
+    p: &Cov<D>,
+    lever: &Vector3<f64>,
+) -> (Geodetic, Matrix3<f64>) {
+    let mut h = SMatrix::<f64, 3, D>::zeros();
+    h.fixed_view_mut::<3, 3>(0, idx::R)
+        .copy_from(&Matrix3::identity());
+    h.fixed_view_mut::<3, 3>(0, idx::PSI)
+        .copy_from(&(x.nav.att * lever).cross_matrix());
+    (antenna_position(x, lever), h * p * h.transpose())
 }
 
 /// The covariance of roll, pitch, yaw (rad²) from that of the attitude

@@ -79,7 +79,8 @@ enum Command {
     /// logs of `[log]`, outages of `[gnss.outages]`: DIR/nav.csv (a row per
     /// GNSS epoch), DIR/outages.csv, DIR/updates.csv, DIR/states.csv,
     /// DIR/summary.json (the
-    /// scores against the RTK-fixed epochs or log.truth). Earth mode with
+    /// scores against the RTK-fixed epochs or log.truth); with --smooth also
+    /// DIR/forward.csv. Earth mode with
     /// filter.kind = "none": free-inertial navigation from the truth's first
     /// row, one nav.csv row per truth row.
     Navigate {
@@ -104,6 +105,12 @@ enum Command {
         /// one per IMU sample ("imu").
         #[arg(long, default_value = "gnss", value_parser = ["gnss", "imu"])]
         rate: String,
+        /// Aided run only: smooth the whole log with the Rauch–Tung–Striebel
+        /// smoother (unscented RTS for "ukf" and "srukf"); DIR/nav.csv,
+        /// DIR/states.csv and the scores are then the smoothed solution and
+        /// DIR/forward.csv the forward one (the same columns).
+        #[arg(long)]
+        smooth: bool,
         /// Instruction set of the structured filter (as for `run`).
         #[arg(long, value_parser = parse_isa)]
         isa: Option<Isa>,
@@ -196,7 +203,7 @@ fn navigate_cmd(
     imu: Option<&std::path::Path>,
     truth: Option<&std::path::Path>,
     out: &std::path::Path,
-    rate_imu: bool,
+    opts: realdata::aided::AidedOptions,
     isa: Option<Isa>,
 ) -> Result<(), ExitCode> {
     let mut overrides = Overrides::none();
@@ -215,7 +222,7 @@ fn navigate_cmd(
     }
     if let Some(earth) = sc.earth() {
         if earth.filter.is_some() {
-            let run = realdata::aided::navigate_aided(&sc, rate_imu).map_err(|e| {
+            let run = realdata::aided::navigate_aided(&sc, opts).map_err(|e| {
                 eprintln!("error: {e}");
                 ExitCode::from(2)
             })?;
@@ -223,6 +230,9 @@ fn navigate_cmd(
                 eprintln!("warning: {w}");
             }
             write(&out.join("nav.csv"), &run.nav)?;
+            if let Some(f) = &run.forward {
+                write(&out.join("forward.csv"), f)?;
+            }
             write(&out.join("outages.csv"), &run.outages)?;
             write(&out.join("updates.csv"), &run.updates)?;
             write(&out.join("states.csv"), &run.states)?;
@@ -237,19 +247,30 @@ fn navigate_cmd(
                 s.gnss_epochs,
                 s.counts.withheld
             );
+            if s.smoothed {
+                print!(", smoothed");
+            }
             match &s.scores {
                 Some(sc) => println!(
-                    "; outage-end horizontal error median {:.2} m, mean {:.2} m, max {:.2} m over {} outages; {:.1} % inside 3σ; {:.3} s",
+                    "; outage-end horizontal error median {:.2} m, mean {:.2} m, max {:.2} m over {} outages (largest inside one {:.2} m); {:.1} % inside 3σ; {:.3} s",
                     sc.end_h_median_m,
                     sc.end_h_mean_m,
                     sc.end_h_max_m,
                     sc.outages,
+                    sc.max_h_m,
                     100.0 * sc.inside_3sigma,
                     s.wall_s
                 ),
                 None => println!("; {:.3} s", s.wall_s),
             }
             return Ok(());
+        }
+        if opts.smooth {
+            eprintln!(
+                "error: --smooth smooths an aided filter's run: filter.kind = \"none\" has no \
+                 covariance to smooth (choose \"ekf\", \"ukf\" or \"srukf\")"
+            );
+            return Err(ExitCode::from(2));
         }
         let (Some(imu), Some(truth)) = (earth.log.imu.as_deref(), earth.log.truth.as_deref())
         else {
@@ -274,6 +295,10 @@ fn navigate_cmd(
             run.imu_samples
         );
         return Ok(());
+    }
+    if opts.smooth {
+        eprintln!("error: --smooth is for the aided run of Earth mode (earth.model = \"wgs84\")");
+        return Err(ExitCode::from(2));
     }
     let Some(imu) = imu else {
         eprintln!("error: paper-mode navigate needs --imu");
@@ -354,13 +379,17 @@ fn main() -> ExitCode {
             truth,
             out,
             rate,
+            smooth,
             isa,
         } => done(navigate_cmd(
             &scenario,
             imu.as_deref(),
             truth.as_deref(),
             &out,
-            rate == "imu",
+            realdata::aided::AidedOptions {
+                rate_imu: rate == "imu",
+                smooth,
+            },
             isa,
         )),
         Command::Allan { imu, out } => done(allan_cmd(&imu, &out)),

@@ -9,7 +9,7 @@
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sins_experiment::realdata::aided::navigate_aided;
+use sins_experiment::realdata::aided::{AidedOptions, navigate_aided};
 use sins_experiment::{Overrides, Scenario};
 
 fn drive(c: &mut Criterion) {
@@ -27,7 +27,7 @@ fn drive(c: &mut Criterion) {
             .set("filter.states", i64::from(states));
         let sc = Scenario::from_file_with(&path, &o).unwrap();
         g.bench_function(name, |b| {
-            b.iter(|| navigate_aided(&sc, false).unwrap());
+            b.iter(|| navigate_aided(&sc, AidedOptions::default()).unwrap());
         });
     }
     g.finish();

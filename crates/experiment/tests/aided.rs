@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use sins_experiment::Scenario;
 use sins_experiment::files::earth::simulate;
-use sins_experiment::realdata::aided::{AidedRun, navigate_aided};
+use sins_experiment::realdata::aided::{AidedOptions, AidedRun, navigate_aided};
 
 /// A drive with a stop, turns and a hill; an ADIS16488 with every error term
 /// (turn-on biases of up to 0.2 °/s and 16 mg); RTK-like GNSS at 4 Hz.
@@ -86,7 +86,7 @@ fn aided_text(kind: &str, extra: &str) -> String {
 
 fn run(dir: &Path, text: &str) -> Result<AidedRun, String> {
     let sc = Scenario::from_text(text, &dir.join("aided.toml")).map_err(|e| e.to_string())?;
-    navigate_aided(&sc, false).map_err(|e| e.to_string())
+    navigate_aided(&sc, AidedOptions::default()).map_err(|e| e.to_string())
 }
 
 #[test]
@@ -165,7 +165,14 @@ fn nav_rows_and_outputs_follow_the_formats() {
     assert!((t0 - (1_436_038_458.5 + 20.0)).abs() < 1e-6, "{t0}");
     // With --rate imu, a row per IMU sample.
     let sc = Scenario::from_text(&aided_text("ekf", ""), &dir.0.join("a.toml")).unwrap();
-    let per_sample = navigate_aided(&sc, true).unwrap();
+    let per_sample = navigate_aided(
+        &sc,
+        AidedOptions {
+            rate_imu: true,
+            smooth: false,
+        },
+    )
+    .unwrap();
     assert_eq!(
         per_sample.nav.lines().count() as u64 - 1,
         per_sample.summary.imu_samples
@@ -368,4 +375,50 @@ fn the_earth_monte_carlo_refuses_an_aided_filter() {
         e.contains("free inertial only") && e.contains("sins navigate"),
         "{e}"
     );
+}
+
+#[test]
+fn the_smoother_keeps_the_forward_run_and_shrinks_the_outage_errors() {
+    let dir = temp("smooth");
+    simulate_into(&dir.0);
+    for kind in ["ekf", "ukf"] {
+        let text = aided_text(kind, "");
+        let plain = run(&dir.0, &text).unwrap();
+        let sc = Scenario::from_text(&text, &dir.0.join("aided.toml")).unwrap();
+        let opts = AidedOptions {
+            rate_imu: false,
+            smooth: true,
+        };
+        let sm = navigate_aided(&sc, opts).unwrap();
+        // Recording for the smoother does not change the forward filter.
+        assert_eq!(sm.forward.as_deref(), Some(plain.nav.as_str()), "{kind}");
+        assert!(sm.summary.smoothed && !plain.summary.smoothed);
+        assert_eq!(sm.nav.lines().count(), plain.nav.lines().count());
+        let (f, s) = (
+            plain.summary.scores.as_ref().unwrap(),
+            sm.summary.scores.as_ref().unwrap(),
+        );
+        assert_eq!(
+            sm.summary.forward_scores.as_ref().unwrap().max_h_m,
+            f.max_h_m
+        );
+        eprintln!(
+            "{kind}: largest error inside an outage forward {:.3} m, smoothed {:.3} m; \
+             smoothed inside 3σ {:.3}",
+            f.max_h_m, s.max_h_m, s.inside_3sigma
+        );
+        // The smoother sees the fixes after each outage: its largest error
+        // inside one is a fraction of the forward filter's, and on a known
+        // model its covariance still covers the errors.
+        assert!(
+            s.max_h_m < 0.5 * f.max_h_m,
+            "{kind}: {} vs {}",
+            s.max_h_m,
+            f.max_h_m
+        );
+        assert!(s.inside_3sigma > 0.9, "{kind}: {}", s.inside_3sigma);
+        // The last row is the filter's own (nothing after it to smooth with).
+        let last = |t: &str| t.lines().last().unwrap().to_owned();
+        assert_eq!(last(&sm.nav), last(&plain.nav));
+    }
 }

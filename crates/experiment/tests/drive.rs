@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use sins_experiment::Scenario;
-use sins_experiment::realdata::aided::navigate_aided;
+use sins_experiment::realdata::aided::{AidedOptions, navigate_aided};
 
 fn config() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/real/drive_0708.toml")
@@ -13,7 +13,7 @@ fn config() -> PathBuf {
 #[test]
 fn the_drive_is_navigated_and_scored() {
     let sc = Scenario::from_file(&config()).unwrap();
-    let run = navigate_aided(&sc, false).unwrap();
+    let run = navigate_aided(&sc, AidedOptions::default()).unwrap();
     let s = &run.summary;
     // Every epoch from the alignment on has a row; the 11 outages of 15 s
     // withhold 60 epochs each.

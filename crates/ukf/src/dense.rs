@@ -152,6 +152,17 @@ pub(crate) fn mirror_lower<const D: usize>(p: &mut Cov<D>, base: &Cov<D>) {
     }
 }
 
+/// `Φ = Cᵀ P⁻¹` from the lower Cholesky factor `L` of `P` (`P = L Lᵀ`) and
+/// a cross-covariance `C = cov(x_k, x_{k+1})`; `None` when the result is
+/// not finite.
+pub(crate) fn transition_from_cross<const D: usize>(l: &Cov<D>, c: &Cov<D>) -> Option<Cov<D>> {
+    // P is symmetric: Φᵀ = P⁻¹ C = L⁻ᵀ (L⁻¹ C).
+    let y = l.solve_lower_triangular(c)?;
+    let phit = l.transpose().solve_upper_triangular(&y)?;
+    let phi = phit.transpose();
+    all_finite(phi.as_slice()).then_some(phi)
+}
+
 #[cfg(test)]
 mod tests {
     use nalgebra::Cholesky;

@@ -111,6 +111,18 @@ impl<X: Manifold<D>, const D: usize> Ekf<X, D> {
 
     /// The time update over `dt`. On error the estimate is unchanged.
     pub fn predict<P: Process<X, D>>(&mut self, model: &P, dt: f64) -> Result<(), FilterError> {
+        self.predict_linearized(model, dt).map(|_| ())
+    }
+
+    /// The time update, also returning the transition it used (the model's
+    /// Jacobian `F`; `cov(x_k, x_{k+1}) = P_k Fᵀ`), for the
+    /// Rauch–Tung–Striebel smoother ([`crate::rts`]). On error the estimate
+    /// is unchanged.
+    pub fn predict_linearized<P: Process<X, D>>(
+        &mut self,
+        model: &P,
+        dt: f64,
+    ) -> Result<Cov<D>, FilterError> {
         let step = self.step + 1;
         let stage = Stage::Predict;
         let f = model
@@ -137,7 +149,7 @@ impl<X: Manifold<D>, const D: usize> Ekf<X, D> {
         self.p = p;
         self.step = step;
         self.diag.predicts += 1;
-        Ok(())
+        Ok(f)
     }
 
     /// The measurement update. On error the estimate is unchanged.

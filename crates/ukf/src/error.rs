@@ -11,6 +11,8 @@ pub enum Stage {
     Predict,
     /// The measurement update.
     Update,
+    /// The backward pass of a smoother ([`crate::rts`]).
+    Smooth,
 }
 
 impl fmt::Display for Stage {
@@ -19,6 +21,7 @@ impl fmt::Display for Stage {
             Self::Init => "init",
             Self::Predict => "predict",
             Self::Update => "update",
+            Self::Smooth => "smooth",
         })
     }
 }

@@ -50,6 +50,18 @@ pub trait Filter<X: Manifold<D>, const D: usize> {
     /// The time update over `dt`. On error the estimate is unchanged.
     fn predict<P: Process<X, D>>(&mut self, model: &P, dt: f64) -> Result<(), FilterError>;
 
+    /// The time update over `dt`, returning the transition `Φ` of the
+    /// filter's own linearisation, such that `cov(x_k, x_{k+1}) ≈ P_k Φᵀ`
+    /// in tangent coordinates: the EKF's Jacobian, the sigma-point filters'
+    /// statistical linearisation `Φ = Cᵀ P⁻¹` (`C` the cross-covariance of
+    /// the sigma points before and after). What a Rauch–Tung–Striebel
+    /// smoother needs ([`crate::rts`]). On error the estimate is unchanged.
+    fn predict_linearized<P: Process<X, D>>(
+        &mut self,
+        model: &P,
+        dt: f64,
+    ) -> Result<Cov<D>, FilterError>;
+
     /// The measurement update with `z`. On error the estimate is unchanged.
     fn update<M: Measurement<X, D, K>, const K: usize>(
         &mut self,
@@ -85,6 +97,13 @@ macro_rules! impl_filter {
         impl<X: Manifold<D>, const D: usize> Filter<X, D> for $t<X, D> {
             fn predict<P: Process<X, D>>(&mut self, model: &P, dt: f64) -> Result<(), FilterError> {
                 $t::predict(self, model, dt)
+            }
+            fn predict_linearized<P: Process<X, D>>(
+                &mut self,
+                model: &P,
+                dt: f64,
+            ) -> Result<Cov<D>, FilterError> {
+                $t::predict_linearized(self, model, dt)
             }
             fn update<M: Measurement<X, D, K>, const K: usize>(
                 &mut self,

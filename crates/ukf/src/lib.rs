@@ -14,6 +14,7 @@
 //! | [`SquareRootUkf`] | the same filter carrying `S` with `P = S Sᵀ` |
 //! | [`Ekf`] | the EKF over the same models, with model-supplied Jacobians |
 //! | [`consistency`] | NEES, χ² quantiles and the Monte Carlo acceptance bounds |
+//! | [`rts`] | the Rauch–Tung–Striebel smoother over any of the filters (unscented RTS for the sigma-point ones) |
 //!
 //! # The algorithm
 //!
@@ -76,6 +77,7 @@ mod filter;
 mod linalg;
 mod manifold;
 mod model;
+pub mod rts;
 mod sigma;
 mod srukf;
 mod types;

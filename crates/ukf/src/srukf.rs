@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::correction::{finish_state, sigma_mean};
-use crate::dense::{check_finite, factor};
+use crate::dense::{check_finite, cholesky, factor, transition_from_cross};
 use crate::error::{FilterError, Stage};
 use crate::linalg::{rank_one, sqrt_psd, tria};
 use crate::manifold::Manifold;
@@ -169,6 +169,27 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
 
     /// The time update over `dt`. On error the estimate is unchanged.
     pub fn predict<P: Process<X, D>>(&mut self, model: &P, dt: f64) -> Result<(), FilterError> {
+        self.predict_with(model, dt, false).map(|_| ())
+    }
+
+    /// The time update, also returning the statistically linearised
+    /// transition `Φ = Cᵀ P⁻¹` (as [`crate::Ukf::predict_linearized`]). On
+    /// error the estimate is unchanged.
+    pub fn predict_linearized<P: Process<X, D>>(
+        &mut self,
+        model: &P,
+        dt: f64,
+    ) -> Result<Cov<D>, FilterError> {
+        self.predict_with(model, dt, true)
+            .map(|phi| phi.unwrap_or_else(Cov::<D>::identity))
+    }
+
+    fn predict_with<P: Process<X, D>>(
+        &mut self,
+        model: &P,
+        dt: f64,
+        linearize: bool,
+    ) -> Result<Option<Cov<D>>, FilterError> {
         let step = self.step + 1;
         let stage = Stage::Predict;
         self.set.offsets(&self.s, &mut self.offsets);
@@ -228,11 +249,31 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
                 what: "predicted state",
             });
         }
+        let phi = if linearize {
+            let mut c = Cov::<D>::zeros();
+            for ((pt, d), w) in self
+                .points
+                .iter()
+                .zip(&self.offsets)
+                .zip(self.set.cov_weights())
+            {
+                c += (d * xm.local(pt).transpose()) * *w;
+            }
+            let bad = FilterError::NonFinite {
+                stage,
+                step,
+                what: "statistically linearised transition",
+            };
+            let l = cholesky(&(self.s * self.s.transpose())).ok_or(bad.clone())?;
+            Some(transition_from_cross(&l, &c).ok_or(bad)?)
+        } else {
+            None
+        };
         self.x = xm;
         self.s = s;
         self.step = step;
         self.diag.predicts += 1;
-        Ok(())
+        Ok(phi)
     }
 
     /// The measurement update. On error the estimate is unchanged.

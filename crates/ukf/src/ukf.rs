@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::correction::{correct, sigma_mean};
-use crate::dense::{check_finite, factor, mirror_lower, syr_lower};
+use crate::dense::{check_finite, factor, mirror_lower, syr_lower, transition_from_cross};
 use crate::error::{FilterError, Stage};
 use crate::manifold::Manifold;
 use crate::model::{Measurement, Process};
@@ -175,6 +175,31 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
     /// The time update over `dt` with a process model. On error the estimate
     /// is unchanged.
     pub fn predict<P: Process<X, D>>(&mut self, model: &P, dt: f64) -> Result<(), FilterError> {
+        self.predict_with(model, dt, false).map(|_| ())
+    }
+
+    /// The time update, also returning the transition `Φ` of the unscented
+    /// transform's statistical linearisation: `Φ = Cᵀ P⁻¹` with
+    /// `C = Σ W_c,i (χᵢ − x̂)(χ'ᵢ − x⁻)ᵀ` the cross-covariance of the state
+    /// before and after the step, so that `cov(x_k, x_{k+1}) = P_k Φᵀ` (for
+    /// a linear `f(x) = F x`, `Φ = F`). This is what the unscented
+    /// Rauch–Tung–Striebel smoother ([`crate::rts`]) needs. On error the
+    /// estimate is unchanged.
+    pub fn predict_linearized<P: Process<X, D>>(
+        &mut self,
+        model: &P,
+        dt: f64,
+    ) -> Result<Cov<D>, FilterError> {
+        self.predict_with(model, dt, true)
+            .map(|phi| phi.unwrap_or_else(Cov::<D>::identity))
+    }
+
+    fn predict_with<P: Process<X, D>>(
+        &mut self,
+        model: &P,
+        dt: f64,
+        linearize: bool,
+    ) -> Result<Option<Cov<D>>, FilterError> {
         let step = self.step + 1;
         let stage = Stage::Predict;
         let l = factor(
@@ -216,11 +241,30 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
                 what: "predicted state",
             });
         }
+        let phi = if linearize {
+            let mut c = Cov::<D>::zeros();
+            for ((pt, d), w) in self
+                .points
+                .iter()
+                .zip(&self.offsets)
+                .zip(self.set.cov_weights())
+            {
+                c += (d * xm.local(pt).transpose()) * *w;
+            }
+            let phi = transition_from_cross(&l, &c).ok_or(FilterError::NonFinite {
+                stage,
+                step,
+                what: "statistically linearised transition",
+            })?;
+            Some(phi)
+        } else {
+            None
+        };
         self.x = xm;
         self.p = pm;
         self.step = step;
         self.diag.predicts += 1;
-        Ok(())
+        Ok(phi)
     }
 
     /// The measurement update with a model and a measurement `z`. Returns the

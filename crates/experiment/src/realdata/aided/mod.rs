@@ -48,6 +48,7 @@ mod run;
 mod start;
 
 use sins_strapdown::paper::FilterKind;
+use sins_ukf::rts::Rts;
 use sins_ukf::{Ekf, SigmaScheme, SquareRootUkf, Ukf};
 
 pub use self::output::{OUTAGE_COLUMNS, STATE_COLUMNS, UPDATE_COLUMNS};
@@ -73,9 +74,21 @@ fn input(msg: impl Into<String>) -> LogRunError {
     LogRunError::Input(msg.into())
 }
 
+/// How [`navigate_aided`] runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AidedOptions {
+    /// A `nav.csv` row per IMU sample instead of per GNSS epoch.
+    pub rate_imu: bool,
+    /// Run the Rauch–Tung–Striebel smoother ([`sins_ukf::rts`]) backwards
+    /// over the whole log: `nav.csv`, `states.csv` and the scores are then
+    /// the smoothed ones, and the forward `nav.csv` is kept as `forward`.
+    /// Memory: one node (two states, three covariances) per update or
+    /// output instant.
+    pub smooth: bool,
+}
+
 /// Runs the aided filter of `sc` over its logs (see the module docs).
-/// `rate_imu`: a `nav.csv` row per IMU sample instead of per GNSS epoch.
-pub fn navigate_aided(sc: &Scenario, rate_imu: bool) -> Result<AidedRun, LogRunError> {
+pub fn navigate_aided(sc: &Scenario, opts: AidedOptions) -> Result<AidedRun, LogRunError> {
     let earth = sc
         .earth()
         .ok_or_else(|| input("the aided run needs earth.model = \"wgs84\""))?;
@@ -83,9 +96,14 @@ pub fn navigate_aided(sc: &Scenario, rate_imu: bool) -> Result<AidedRun, LogRunE
         input("filter.kind = \"none\": the aided run needs \"ekf\", \"ukf\" or \"srukf\"")
     })?;
     let scheme = af.sigma;
+    let rate_imu = opts.rate_imu;
     macro_rules! go {
         ($d:literal, $make:expr) => {
-            run::<_, $d>(sc, earth, af, rate_imu, $make)
+            if opts.smooth {
+                run::<_, $d>(sc, earth, af, rate_imu, |x, p| ($make)(x, p).map(Rts::new))
+            } else {
+                run::<_, $d>(sc, earth, af, rate_imu, $make)
+            }
         };
     }
     match (af.kind, af.states) {

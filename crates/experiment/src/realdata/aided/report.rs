@@ -12,8 +12,10 @@ use super::output::OUTAGE_COLUMNS;
 /// What a run over logs produced.
 #[derive(Clone, Debug)]
 pub struct AidedRun {
-    /// `nav.csv`.
+    /// `nav.csv` (smoothed, with the smoother).
     pub nav: String,
+    /// `forward.csv`: the forward filter's `nav.csv`, with the smoother.
+    pub forward: Option<String>,
     /// `outages.csv`.
     pub outages: String,
     /// `updates.csv`.
@@ -57,8 +59,13 @@ pub struct AidedSummary {
     pub counts: CountSummary,
     /// Innovation statistics.
     pub nis: NisSummary,
-    /// The scores, when there is a truth.
+    /// Whether `nav.csv`, `states.csv` and the scores are those of the
+    /// Rauch–Tung–Striebel smoother (`--smooth`).
+    pub smoothed: bool,
+    /// The scores of `nav.csv`, when there is a truth.
     pub scores: Option<Scores>,
+    /// With the smoother: the forward filter's scores (`forward.csv`).
+    pub forward_scores: Option<Scores>,
     /// Wall time of the run (reading the logs, filtering, scoring), s.
     pub wall_s: f64,
 }

@@ -6,13 +6,17 @@ use std::time::Instant;
 use nalgebra::{Matrix2, Vector3};
 use sins_aided::constraints::NonHolonomic;
 use sins_aided::init::reset_heading;
+use sins_aided::navigator::antenna_of;
 use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState, Navigator};
 use sins_logs::csv::CsvText;
 use sins_logs::gnss::Quality;
 use sins_logs::nav::COLUMNS;
 use sins_strapdown::mechanization::wgs84::Increment;
 use sins_ukf::consistency::chi2_quantile_exact;
-use sins_ukf::{Cov, Filter, FilterError, Manifold, Measurement, Process, Update};
+use sins_ukf::rts::Rts;
+use sins_ukf::{
+    Cov, Ekf, Filter, FilterError, Manifold, Measurement, Process, SquareRootUkf, Ukf, Update,
+};
 
 use super::inputs::{self, Epoch, TruthCursor, position_cov, velocity_cov};
 use super::output::{Out, STATE_COLUMNS, UPDATE_COLUMNS, nis_of};
@@ -29,6 +33,42 @@ type YawInfo = Option<(f64, f64, f64, f64)>;
 /// An update's NIS, whether it was applied (1, 0; NaN: not made) and its
 /// innovation.
 type UpdateRow = (f64, f64, Vector3<f64>);
+
+/// A filter that may record its forward pass for the smoother: the plain
+/// filters do not, [`Rts`] does.
+pub(super) trait Smoothing<const D: usize> {
+    /// A node at the filter's current time, when recording.
+    fn mark(&mut self) -> Option<usize> {
+        None
+    }
+    /// The smoothed estimates at the nodes, when recording.
+    fn smoothed(&self) -> Option<Result<Vec<(InsState, Cov<D>)>, FilterError>> {
+        None
+    }
+}
+impl<const D: usize> Smoothing<D> for Ekf<InsState, D> {}
+impl<const D: usize> Smoothing<D> for Ukf<InsState, D> {}
+impl<const D: usize> Smoothing<D> for SquareRootUkf<InsState, D> {}
+impl<F: Filter<InsState, D>, const D: usize> Smoothing<D> for Rts<F, InsState, D>
+where
+    InsState: Manifold<D>,
+{
+    fn mark(&mut self) -> Option<usize> {
+        Some(Rts::mark(self))
+    }
+    fn smoothed(&self) -> Option<Result<Vec<(InsState, Cov<D>)>, FilterError>> {
+        Some(self.smooth())
+    }
+}
+
+/// Where the smoother's nodes are: the rows of `nav.csv` (time, used,
+/// node), of `states.csv` (time, node), and the epochs scored (node).
+#[derive(Default)]
+struct Marks {
+    nav: Vec<(f64, bool, usize)>,
+    states: Vec<(f64, usize)>,
+    results: Vec<usize>,
+}
 
 /// NHC's bookkeeping.
 #[derive(Default)]
@@ -63,6 +103,7 @@ struct Runner<'a, F, const D: usize> {
     next: usize,
     samples: u64,
     used_since_row: bool,
+    marks: Marks,
 }
 
 fn fail(e: &FilterError, t: f64) -> LogRunError {
@@ -72,7 +113,7 @@ fn fail(e: &FilterError, t: f64) -> LogRunError {
 impl<F, const D: usize> Runner<'_, F, D>
 where
     InsState: Manifold<D>,
-    F: Filter<InsState, D>,
+    F: Filter<InsState, D> + Smoothing<D>,
     for<'b> InsProcess<'b>: Process<InsState, D>,
     GnssPosition: Measurement<InsState, D, 3>,
     GnssVelocity: Measurement<InsState, D, 3>,
@@ -172,10 +213,18 @@ where
         let (ant, pa) = self.nav.antenna();
         let x = *self.nav.state();
         let p = self.nav.covariance();
+        let node = self.nav.filter_mut().mark();
         if !self.rate_imu {
             self.out.row(e.t, &x, &p, &ant, used);
         }
         self.out.state(e.t, &x, &p);
+        if let Some(n) = node {
+            if !self.rate_imu {
+                self.marks.nav.push((e.t, used, n));
+            }
+            self.marks.states.push((e.t, n));
+            self.marks.results.push(n);
+        }
         let lever = self.earth.lever_arm;
         let truth = match &mut self.truth {
             Some(tc) => tc
@@ -223,6 +272,9 @@ where
             let x = *self.nav.state();
             let used = std::mem::take(&mut self.used_since_row);
             self.out.row(t_k, &x, &self.nav.covariance(), &ant, used);
+            if let Some(n) = self.nav.filter_mut().mark() {
+                self.marks.nav.push((t_k, used, n));
+            }
         }
         Ok(())
     }
@@ -258,6 +310,53 @@ where
         }
         Ok(())
     }
+}
+
+/// With a smoother: the backward pass, `nav.csv`, `states.csv` and the
+/// scored epochs replaced by the smoothed ones; returns the forward
+/// `nav.csv` and the forward epochs.
+fn smooth_outputs<F, const D: usize>(
+    r: &mut Runner<'_, F, D>,
+    earth: &EarthSettings,
+) -> Result<Option<(String, Vec<EpochResult>)>, LogRunError>
+where
+    InsState: Manifold<D>,
+    F: Filter<InsState, D> + Smoothing<D>,
+    for<'b> InsProcess<'b>: Process<InsState, D>,
+    GnssPosition: Measurement<InsState, D, 3>,
+    GnssVelocity: Measurement<InsState, D, 3>,
+{
+    let Some(sm) = r.nav.filter().smoothed() else {
+        return Ok(None);
+    };
+    let t_end = r.nav.time();
+    let sm = sm.map_err(|e| {
+        input(format!(
+            "the smoother failed (the log ends at {t_end:.3} s): {e}"
+        ))
+    })?;
+    let lever = earth.lever_arm;
+    let mut nav = CsvText::new(&COLUMNS);
+    std::mem::swap(&mut nav, &mut r.out.nav);
+    let mut states = CsvText::new(&STATE_COLUMNS);
+    std::mem::swap(&mut states, &mut r.out.states);
+    for &(t, used, n) in &r.marks.nav {
+        let (x, p) = &sm[n];
+        let (ant, _) = antenna_of(x, p, &lever);
+        r.out.row(t, x, p, &ant, used);
+    }
+    for &(t, n) in &r.marks.states {
+        let (x, p) = &sm[n];
+        r.out.state(t, x, p);
+    }
+    let forward = r.results.clone();
+    for (res, &n) in r.results.iter_mut().zip(&r.marks.results) {
+        let (x, p) = &sm[n];
+        let (ant, pa) = antenna_of(x, p, &lever);
+        res.ant = ant;
+        res.p_h = pa.fixed_view::<2, 2>(0, 0).into_owned();
+    }
+    Ok(Some((nav.into_string(), forward)))
 }
 
 /// Mean and fraction inside the two-sided 95 % χ²(3) interval.
@@ -304,7 +403,7 @@ pub(super) fn run<F, const D: usize>(
 ) -> Result<AidedRun, LogRunError>
 where
     InsState: Manifold<D>,
-    F: Filter<InsState, D>,
+    F: Filter<InsState, D> + Smoothing<D>,
     for<'b> InsProcess<'b>: Process<InsState, D>,
     GnssPosition: Measurement<InsState, D, 3>,
     GnssVelocity: Measurement<InsState, D, 3>,
@@ -386,6 +485,7 @@ where
         next: start_idx + 1,
         samples: 0,
         used_since_row: false,
+        marks: Marks::default(),
     };
     r.epoch(start_idx, true)?;
     r.interval(first_inc, first_t)?;
@@ -414,7 +514,11 @@ where
             earth.start_mode.yaw_speed_mps
         ));
     }
+    let smoothed = smooth_outputs(&mut r, earth)?;
     let (outages_csv, scores) = score(&r.results, &inp.windows, &clock, r.truth.is_some());
+    let forward_scores = smoothed
+        .as_ref()
+        .and_then(|(_, fw)| score(fw, &inp.windows, &clock, r.truth.is_some()).1);
     let c = r.nav.counts();
     let bounds = (
         chi2_quantile_exact(0.025, 3.0),
@@ -462,12 +566,19 @@ where
             velocity_inside_95: vi,
             bounds_95: [bounds.0, bounds.1],
         },
+        smoothed: smoothed.is_some(),
         scores,
+        forward_scores,
         wall_s: wall.elapsed().as_secs_f64(),
     };
     let epochs = epoch_errors(&r.results, r.epochs);
+    let (nav, forward) = match smoothed {
+        Some((forward_nav, _)) => (r.out.nav.into_string(), Some(forward_nav)),
+        None => (r.out.nav.into_string(), None),
+    };
     Ok(AidedRun {
-        nav: r.out.nav.into_string(),
+        nav,
+        forward,
         outages: outages_csv,
         updates: r.out.updates.into_string(),
         states: r.out.states.into_string(),
