@@ -5,6 +5,7 @@
 //! | [`state`] | the navigation state with the IMU's estimated errors, and the error state (15 or 21 components) as a `sins_ukf::Manifold` whose retraction is the closed-loop feedback |
 //! | [`process`] | the IMU as the control input: the mechanization of compensated increments, its linearisation `Φ`, the process noise from the IMU's noise and bias processes |
 //! | [`constraints`] | a land vehicle's non-holonomic constraint, zero velocity, zero angular rate |
+//! | [`detect`] | a stationarity detector on the IMU (the specific force's spread and the rate's rms over a window) |
 //! | [`gnss`] | GNSS position and velocity at the antenna through the lever arm |
 //! | [`init`] | levelling, gyro biases at rest, heading from the GNSS course |
 //! | [`navigator`] | a filter with its process, GNSS updates and counts: one call per IMU interval, one per GNSS epoch |
@@ -28,6 +29,7 @@
 //! `Δθ = (Δθ̃ − b_g Δt) ⊘ (1 + s_g)`, `Δv = (Δṽ − b_a Δt) ⊘ (1 + s_a)`.
 
 pub mod constraints;
+pub mod detect;
 pub mod gnss;
 pub mod init;
 pub mod navigator;

@@ -422,3 +422,70 @@ fn the_smoother_keeps_the_forward_run_and_shrinks_the_outage_errors() {
         assert_eq!(last(&sm.nav), last(&plain.nav));
     }
 }
+
+#[test]
+fn zero_velocity_updates_find_a_simulated_stop_and_hold_it_through_an_outage() {
+    // The drive of SIM, braking to a stop at 113–128 s and standing to the
+    // end (150 s); the last outage (120–135 s) covers the stop's start.
+    let stop = SIM.replace(
+        "{ duration_s = 37.0, accel_body_mps2 = [-0.2, 0.0, 0.0] },",
+        "{ duration_s = 15.0, accel_body_mps2 = [-1.1, 0.0, 0.0] },\n    { duration_s = 22.0 },",
+    );
+    assert_ne!(stop, SIM);
+    let dir = temp("stop");
+    let sc = Scenario::from_text(&stop, Path::new("sim.toml")).unwrap();
+    let files = simulate(&sc, sc.earth().unwrap(), 3, 0);
+    std::fs::write(dir.0.join("truth.csv"), &files.truth).unwrap();
+    std::fs::write(dir.0.join("imu.csv"), &files.imu).unwrap();
+    std::fs::write(dir.0.join("gnss.csv"), files.gnss.unwrap()).unwrap();
+    let text = |zupt: bool| {
+        aided_text(
+            "ekf",
+            &format!("[constraints]\nzupt = {zupt}\nzaru = {zupt}\n"),
+        )
+        .replace(SIM, &stop)
+    };
+    let with = run(&dir.0, &text(true)).unwrap();
+    let without = run(&dir.0, &text(false)).unwrap();
+    let st = with.summary.still.as_ref().unwrap();
+    let c = &with.summary.counts;
+    eprintln!(
+        "stop: periods {:?}; ZUPT {} used, {} rejected; ZARU {} used; last outage end error {:.3} m \
+         with, {:.3} m without",
+        st.periods_s,
+        c.zupt_used,
+        c.zupt_rejected,
+        c.zaru_used,
+        end_error(&with, 3),
+        end_error(&without, 3)
+    );
+    // The stop (128–150 s) is found within the detector's 1 s window.
+    let covered: f64 = st
+        .periods_s
+        .iter()
+        .map(|[a, b]| (b.min(150.0) - a.max(128.0)).max(0.0))
+        .sum();
+    assert!(covered > 20.0, "{covered}");
+    // A simulated IMU cannot tell a constant velocity from standing: outside
+    // the outages GNSS vetoes it; inside, the χ² gate refuses the
+    // zero-velocity updates that would stop a moving car.
+    for [a, b] in &st.periods_s {
+        let in_outage = |t: f64| {
+            [(30.0, 45.0), (60.0, 75.0), (90.0, 105.0), (120.0, 135.0)]
+                .iter()
+                .any(|(x, y)| (*x..=*y).contains(&t))
+        };
+        assert!(
+            *a >= 127.0 || in_outage(*a),
+            "fired from {a} to {b} s while moving"
+        );
+    }
+    assert!(c.zupt_used > 100 && c.zaru_used > 10, "{c:?}");
+    // Held at zero through the outage, the stop ends it with a smaller error.
+    assert!(end_error(&with, 3) < end_error(&without, 3));
+}
+
+fn end_error(run: &AidedRun, outage: usize) -> f64 {
+    let row = run.outages.lines().nth(outage + 1).unwrap();
+    row.split(',').nth(4).unwrap().parse().unwrap()
+}

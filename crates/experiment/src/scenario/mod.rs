@@ -107,6 +107,26 @@ pub struct EarthSettings {
 pub struct Constraints {
     /// The non-holonomic constraint, if on.
     pub nhc: Option<Nhc>,
+    /// Zero-velocity updates, if on: (updates per second, 1σ m/s).
+    pub zupt: Option<(f64, f64)>,
+    /// Zero-rate updates, if on: 1σ per axis, rad/s (0: from the noise
+    /// density over the window).
+    pub zaru: Option<f64>,
+    /// The stationarity detector (used when ZUPT or ZARU is on).
+    pub still: Still,
+}
+
+/// The stationarity detector's settings (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Still {
+    /// Window, s.
+    pub window_s: f64,
+    /// Largest spread of the specific force over the window, m/s².
+    pub accel_sigma: f64,
+    /// Largest rms of the rate's magnitude over the window, rad/s.
+    pub gyro_rms: f64,
+    /// Largest GNSS speed, m/s.
+    pub gnss_speed: f64,
 }
 
 /// The non-holonomic constraint's settings.

@@ -317,6 +317,26 @@ pub struct ConstraintSpec {
     pub nhc_lever_m: [f64; 3],
     /// No NHC while the mean yaw rate since the last one exceeds this, °/s.
     pub nhc_max_yaw_rate_dps: f64,
+    /// Zero-velocity updates while the stationarity detector fires.
+    pub zupt: bool,
+    /// Their updates per second.
+    pub zupt_rate_hz: f64,
+    /// Their 1σ per NED axis, m/s.
+    pub zupt_sigma_mps: f64,
+    /// Zero-rate updates (one per detector window) while it fires.
+    pub zaru: bool,
+    /// Their 1σ per axis, °/s (0: the gyro noise density over the window).
+    pub zaru_sigma_dps: f64,
+    /// The detector's window, s.
+    pub still_window_s: f64,
+    /// Still only if the specific force's spread over the window (the
+    /// square root of its covariance's trace) is at most this, m/s².
+    pub still_accel_sigma_mps2: f64,
+    /// … and the rms of the rate's magnitude over the window at most this, °/s.
+    pub still_gyro_rms_dps: f64,
+    /// Not still while the last visible GNSS epoch (within the window)
+    /// reports a faster speed, m/s.
+    pub still_gnss_speed_mps: f64,
 }
 
 /// Rows of a raw IMU CSV that repeat the previous one.

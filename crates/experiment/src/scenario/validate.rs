@@ -25,7 +25,7 @@ use super::raw::{
 };
 use super::{
     AidedFilter, AidedStart, AidingSettings, Constraints, EarthSettings, FilterSettings,
-    GnssSettings, LogSettings, Nhc, TruthMode,
+    GnssSettings, LogSettings, Nhc, Still, TruthMode,
 };
 use crate::error::Problem;
 
@@ -925,7 +925,55 @@ fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints {
             );
         }
     }
+    let still_keys = [
+        ("constraints.zupt_rate_hz", c.zupt_rate_hz),
+        ("constraints.zupt_sigma_mps", c.zupt_sigma_mps),
+        ("constraints.still_window_s", c.still_window_s),
+        (
+            "constraints.still_accel_sigma_mps2",
+            c.still_accel_sigma_mps2,
+        ),
+        ("constraints.still_gyro_rms_dps", c.still_gyro_rms_dps),
+        ("constraints.still_gnss_speed_mps", c.still_gnss_speed_mps),
+    ];
+    let mut still_ok = p.finite("constraints.zaru_sigma_dps", &[c.zaru_sigma_dps]);
+    for (k, v) in still_keys {
+        still_ok &= p.finite(k, &[v]);
+    }
+    if still_ok && (c.zupt || c.zaru) {
+        for (k, v) in still_keys {
+            if k == "constraints.zupt_rate_hz" && !c.zupt {
+                continue;
+            }
+            if v <= 0.0 {
+                p.push(k, format!("must be > 0, got {v}"));
+            }
+        }
+        if c.zaru_sigma_dps < 0.0 {
+            p.push(
+                "constraints.zaru_sigma_dps",
+                format!(
+                    "must be ≥ 0 (0: from the noise density), got {}",
+                    c.zaru_sigma_dps
+                ),
+            );
+        }
+        if c.still_window_s > 60.0 {
+            p.push(
+                "constraints.still_window_s",
+                format!("must be at most 60 s, got {}", c.still_window_s),
+            );
+        }
+    }
     Constraints {
+        zupt: c.zupt.then_some((c.zupt_rate_hz, c.zupt_sigma_mps)),
+        zaru: c.zaru.then(|| c.zaru_sigma_dps.to_radians()),
+        still: Still {
+            window_s: c.still_window_s,
+            accel_sigma: c.still_accel_sigma_mps2,
+            gyro_rms: c.still_gyro_rms_dps.to_radians(),
+            gnss_speed: c.still_gnss_speed_mps,
+        },
         nhc: c.nhc.then(|| Nhc {
             rate_hz: c.nhc_rate_hz,
             sigma: nalgebra::Vector2::from(c.nhc_sigma_mps),

@@ -26,6 +26,9 @@ pub struct AidedRun {
     pub summary: AidedSummary,
     /// Each epoch's error against the truth, for plots.
     pub epochs: Vec<EpochError>,
+    /// Every GNSS epoch's relative time and horizontal speed (m/s),
+    /// withheld or not, for plots.
+    pub gnss_speed: Vec<(f64, f64)>,
     /// Things worth saying.
     pub warnings: Vec<String>,
 }
@@ -57,6 +60,8 @@ pub struct AidedSummary {
     pub start: StartSummary,
     /// Update counts.
     pub counts: CountSummary,
+    /// The stationarity detector, with ZUPT or ZARU on.
+    pub still: Option<StillSummary>,
     /// Innovation statistics.
     pub nis: NisSummary,
     /// Whether `nav.csv`, `states.csv` and the scores are those of the
@@ -125,6 +130,28 @@ pub struct CountSummary {
     pub nhc_rejected: u64,
     /// NHC updates left out while turning.
     pub nhc_skipped: u64,
+    /// Zero-velocity updates applied.
+    pub zupt_used: u64,
+    /// Zero-velocity updates rejected by the gate (3 dof).
+    pub zupt_rejected: u64,
+    /// Zero-rate updates applied.
+    pub zaru_used: u64,
+    /// Zero-rate updates rejected by the gate (3 dof).
+    pub zaru_rejected: u64,
+}
+
+/// What the stationarity detector found (with ZUPT or ZARU on).
+#[derive(Clone, Debug, Serialize)]
+pub struct StillSummary {
+    /// Time it said the vehicle stands (and no GNSS epoch vetoed it), s.
+    pub still_s: f64,
+    /// Time it said so but a visible GNSS epoch reported a speed above
+    /// `constraints.still_gnss_speed_mps`, s.
+    pub vetoed_s: f64,
+    /// The zero-rate update's σ per axis, °/s.
+    pub zaru_sigma_dps: f64,
+    /// The standing periods found, relative time `[from, to]`, s.
+    pub periods_s: Vec<[f64; 2]>,
 }
 
 /// Innovation statistics over the applied and rejected updates.

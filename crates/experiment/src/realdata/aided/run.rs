@@ -4,7 +4,8 @@
 use std::time::Instant;
 
 use nalgebra::{Matrix2, Vector3};
-use sins_aided::constraints::NonHolonomic;
+use sins_aided::constraints::{NonHolonomic, ZeroRate, ZeroVelocity};
+use sins_aided::detect::StillDetector;
 use sins_aided::init::reset_heading;
 use sins_aided::navigator::antenna_of;
 use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState, Navigator};
@@ -21,7 +22,8 @@ use sins_ukf::{
 use super::inputs::{self, Epoch, TruthCursor, position_cov, velocity_cov};
 use super::output::{Out, STATE_COLUMNS, UPDATE_COLUMNS, nis_of};
 use super::report::{
-    AidedRun, AidedSummary, CountSummary, EpochError, EpochResult, NisSummary, StartSummary, score,
+    AidedRun, AidedSummary, CountSummary, EpochError, EpochResult, NisSummary, StartSummary,
+    StillSummary, score,
 };
 use super::start::{self, Method, Sampler};
 use super::{GATE_RECOVERY_S, input};
@@ -70,6 +72,24 @@ struct Marks {
     results: Vec<usize>,
 }
 
+/// The stationarity detector and the zero-velocity and zero-rate updates.
+struct StillState {
+    detector: StillDetector,
+    /// The last visible GNSS epoch faster than the detector allows.
+    last_fast: f64,
+    /// Samples since the last zero-rate update.
+    since_zaru: usize,
+    /// The zero-rate update's σ, rad/s.
+    zaru_sigma: f64,
+    /// Whether the detector fired at the last sample, and since when.
+    since: Option<f64>,
+    periods: Vec<(f64, f64)>,
+    still_s: f64,
+    vetoed_s: f64,
+    zupt: (u64, u64),
+    zaru: (u64, u64),
+}
+
 /// NHC's bookkeeping.
 #[derive(Default)]
 struct NhcState {
@@ -104,6 +124,7 @@ struct Runner<'a, F, const D: usize> {
     samples: u64,
     used_since_row: bool,
     marks: Marks,
+    still: Option<StillState>,
 }
 
 fn fail(e: &FilterError, t: f64) -> LogRunError {
@@ -118,6 +139,8 @@ where
     GnssPosition: Measurement<InsState, D, 3>,
     GnssVelocity: Measurement<InsState, D, 3>,
     NonHolonomic: Measurement<InsState, D, 2>,
+    ZeroVelocity: Measurement<InsState, D, 3>,
+    ZeroRate: Measurement<InsState, D, 3>,
 {
     /// Epoch `k` with the filter at its time; `first`: the start epoch.
     fn epoch(&mut self, k: usize, first: bool) -> Result<bool, LogRunError> {
@@ -130,6 +153,11 @@ where
         } else if first && self.align_start {
             used = true; // the alignment put the filter here
         } else {
+            if let Some(st) = &mut self.still
+                && e.speed > self.earth.constraints.still.gnss_speed
+            {
+                st.last_fast = e.t;
+            }
             self.heading(&e)?;
             (pos, vel, used) = self.gnss(&e)?;
         }
@@ -251,6 +279,7 @@ where
     /// it, then the constraints and (`--rate imu`) the row.
     fn interval(&mut self, mut inc: Increment, t_k: f64) -> Result<(), LogRunError> {
         self.samples += 1;
+        let whole = inc;
         let mut t_now = t_k - inc.dt;
         while self.next < self.epochs.len() && self.epochs[self.next].t <= t_k {
             let te = self.epochs[self.next].t;
@@ -267,6 +296,10 @@ where
             self.nav.propagate(&inc).map_err(|e| fail(&e, t_k))?;
         }
         self.constraints(&inc, t_k)?;
+        // After the epochs inside the interval, so that their speed vetoes.
+        if let Some(mean_rate) = self.detect(&whole, t_k) {
+            self.stand(&inc, t_k, &mean_rate)?;
+        }
         if self.rate_imu {
             let (ant, _) = self.nav.antenna();
             let x = *self.nav.state();
@@ -275,6 +308,80 @@ where
             if let Some(n) = self.nav.filter_mut().mark() {
                 self.marks.nav.push((t_k, used, n));
             }
+        }
+        Ok(())
+    }
+
+    /// The detector on the interval ending at `t_k`: the window's mean rate
+    /// when it says the vehicle stands and no GNSS epoch vetoes it.
+    fn detect(&mut self, inc: &Increment, t_k: f64) -> Option<Vector3<f64>> {
+        let window = self.earth.constraints.still.window_s;
+        let st = self.still.as_mut()?;
+        if inc.dt <= 0.0 {
+            return None;
+        }
+        let s = st.detector.push(&(inc.dv / inc.dt), &(inc.dtheta / inc.dt));
+        let vetoed = s.still && t_k - st.last_fast <= window;
+        let fired = s.still && !vetoed;
+        if vetoed {
+            st.vetoed_s += inc.dt;
+        }
+        match (fired, st.since) {
+            (true, None) => st.since = Some(t_k - inc.dt),
+            (false, Some(t0)) => {
+                st.periods.push((t0, t_k - inc.dt));
+                st.since = None;
+            }
+            _ => {}
+        }
+        if fired {
+            st.still_s += inc.dt;
+            Some(s.mean_rate)
+        } else {
+            st.since_zaru = st.detector.window();
+            None
+        }
+    }
+
+    /// ZUPT at its rate and ZARU once per window while the vehicle stands.
+    fn stand(
+        &mut self,
+        inc: &Increment,
+        t_k: f64,
+        mean_rate: &Vector3<f64>,
+    ) -> Result<(), LogRunError> {
+        let c = &self.earth.constraints;
+        let Some(st) = self.still.as_mut() else {
+            return Ok(());
+        };
+        let zupt = c
+            .zupt
+            .filter(|(rate, _)| (t_k * rate).floor() > ((t_k - inc.dt) * rate).floor());
+        st.since_zaru += 1;
+        let zaru = c.zaru.is_some() && st.since_zaru >= st.detector.window();
+        if zaru {
+            st.since_zaru = 0;
+        }
+        let zaru_sigma = st.zaru_sigma;
+        if let Some((_, sigma)) = zupt {
+            let u = self
+                .nav
+                .constrain(&ZeroVelocity { sigma }, self.gate)
+                .map_err(|e| fail(&e, t_k))?;
+            let st = self.still.as_mut().expect("checked above");
+            count(&mut st.zupt, &u);
+        }
+        if zaru {
+            let m = ZeroRate {
+                raw_rate: *mean_rate,
+                sigma: zaru_sigma,
+            };
+            let u = self
+                .nav
+                .constrain(&m, self.gate)
+                .map_err(|e| fail(&e, t_k))?;
+            let st = self.still.as_mut().expect("checked above");
+            count(&mut st.zaru, &u);
         }
         Ok(())
     }
@@ -359,6 +466,39 @@ where
     Ok(Some((nav.into_string(), forward)))
 }
 
+/// The detector's state when ZUPT or ZARU is on.
+fn still_state(earth: &EarthSettings, af: &AidedFilter, dt: f64) -> Option<StillState> {
+    let c = &earth.constraints;
+    if c.zupt.is_none() && c.zaru.is_none() {
+        return None;
+    }
+    let n = ((c.still.window_s / dt).round() as usize).max(2);
+    let zaru_sigma = match c.zaru {
+        Some(s) if s > 0.0 => s,
+        _ => af.noise.gyro.density.max() / (n as f64 * dt).sqrt(),
+    };
+    Some(StillState {
+        detector: StillDetector::new(n, c.still.accel_sigma, c.still.gyro_rms),
+        last_fast: f64::NEG_INFINITY,
+        since_zaru: n,
+        zaru_sigma,
+        since: None,
+        periods: Vec::new(),
+        still_s: 0.0,
+        vetoed_s: 0.0,
+        zupt: (0, 0),
+        zaru: (0, 0),
+    })
+}
+
+/// Counts an update as (applied, rejected).
+fn count<const K: usize>(c: &mut (u64, u64), u: &Update<K>) {
+    match u {
+        Update::Applied(_) => c.0 += 1,
+        Update::Rejected(_) => c.1 += 1,
+    }
+}
+
 /// Mean and fraction inside the two-sided 95 % χ²(3) interval.
 fn nis_stats(v: &[f64], bounds: (f64, f64)) -> (f64, f64) {
     if v.is_empty() {
@@ -408,6 +548,8 @@ where
     GnssPosition: Measurement<InsState, D, 3>,
     GnssVelocity: Measurement<InsState, D, 3>,
     NonHolonomic: Measurement<InsState, D, 2>,
+    ZeroVelocity: Measurement<InsState, D, 3>,
+    ZeroRate: Measurement<InsState, D, 3>,
 {
     let wall = Instant::now();
     let mut warnings = Vec::new();
@@ -486,6 +628,7 @@ where
         samples: 0,
         used_since_row: false,
         marks: Marks::default(),
+        still: still_state(earth, af, dt),
     };
     r.epoch(start_idx, true)?;
     r.interval(first_inc, first_t)?;
@@ -514,6 +657,12 @@ where
             earth.start_mode.yaw_speed_mps
         ));
     }
+    let still = r.still.take().map(|mut st| {
+        if let Some(t0) = st.since {
+            st.periods.push((t0, r.nav.time()));
+        }
+        st
+    });
     let smoothed = smooth_outputs(&mut r, earth)?;
     let (outages_csv, scores) = score(&r.results, &inp.windows, &clock, r.truth.is_some());
     let forward_scores = smoothed
@@ -558,7 +707,17 @@ where
             nhc_used: r.nhc.used,
             nhc_rejected: r.nhc.rejected,
             nhc_skipped: r.nhc.skipped,
+            zupt_used: still.as_ref().map_or(0, |s| s.zupt.0),
+            zupt_rejected: still.as_ref().map_or(0, |s| s.zupt.1),
+            zaru_used: still.as_ref().map_or(0, |s| s.zaru.0),
+            zaru_rejected: still.as_ref().map_or(0, |s| s.zaru.1),
         },
+        still: still.map(|s| StillSummary {
+            still_s: s.still_s,
+            vetoed_s: s.vetoed_s,
+            zaru_sigma_dps: s.zaru_sigma.to_degrees(),
+            periods_s: s.periods.iter().map(|(a, b)| [*a, *b]).collect(),
+        }),
         nis: NisSummary {
             position_mean: pm,
             position_inside_95: pi,
@@ -584,6 +743,7 @@ where
         states: r.out.states.into_string(),
         summary,
         epochs,
+        gnss_speed: r.epochs.iter().map(|e| (e.t, e.speed)).collect(),
         warnings,
     })
 }

@@ -1,0 +1,140 @@
+//! A stationarity detector on the IMU: is the vehicle standing?
+//!
+//! Over a sliding window of the last `n` samples of specific force `f`
+//! (m/s²) and rate `ω` (rad/s), raw (biases in, mount applied):
+//!
+//! ```text
+//! σ_f = √ tr cov(f)          (the spread of the specific force: 0 at rest but for noise and vibration)
+//! ρ_ω = √ mean |ω|²          (the rate's rms magnitude: the Earth's rate, the gyro biases and noise at rest)
+//! still ⇔ the window is full, σ_f ≤ accel_sigma and ρ_ω ≤ gyro_rms
+//! ```
+//!
+//! Both statistics are invariant to the IMU's orientation. The spread
+//! rejects driving (road vibration, acceleration changes); the rate's rms
+//! rejects turning on the spot and the rocking of a car being entered. A
+//! slow, smooth creep (< 1 m/s on `data/drive_0708`) passes both: where
+//! another sensor says the vehicle moves (GNSS speed), its caller must veto
+//! the detection — the aided run does.
+//!
+//! The window is causal (the samples up to now), so a stop is found
+//! `window` after it begins and a start the sample the motion shows.
+
+use nalgebra::Vector3;
+
+/// The detector (see the module docs). It keeps the window in a ring
+/// allocated once.
+#[derive(Clone, Debug)]
+pub struct StillDetector {
+    accel_sigma: f64,
+    gyro_rms: f64,
+    ring: Vec<(Vector3<f64>, Vector3<f64>)>,
+    head: usize,
+    filled: usize,
+}
+
+/// What the detector saw over its window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stillness {
+    /// Whether the vehicle stands (the window full and both below their
+    /// thresholds).
+    pub still: bool,
+    /// The specific force's spread `σ_f`, m/s².
+    pub accel_sigma: f64,
+    /// The rate's rms magnitude `ρ_ω`, rad/s.
+    pub gyro_rms: f64,
+    /// The mean rate over the window, rad/s (what a zero-rate update uses).
+    pub mean_rate: Vector3<f64>,
+}
+
+impl StillDetector {
+    /// A detector over `window` samples (at least 2) with thresholds on the
+    /// specific force's spread (m/s²) and on the rate's rms (rad/s).
+    #[must_use]
+    pub fn new(window: usize, accel_sigma: f64, gyro_rms: f64) -> Self {
+        let n = window.max(2);
+        Self {
+            accel_sigma,
+            gyro_rms,
+            ring: vec![(Vector3::zeros(), Vector3::zeros()); n],
+            head: 0,
+            filled: 0,
+        }
+    }
+
+    /// The window's length, samples.
+    #[must_use]
+    pub fn window(&self) -> usize {
+        self.ring.len()
+    }
+
+    /// Empties the window (after a gap in the log, say).
+    pub fn clear(&mut self) {
+        self.filled = 0;
+    }
+
+    /// Adds a sample and judges the window ending with it.
+    pub fn push(&mut self, f: &Vector3<f64>, w: &Vector3<f64>) -> Stillness {
+        let n = self.ring.len();
+        self.ring[self.head] = (*f, *w);
+        self.head = (self.head + 1) % n;
+        self.filled = (self.filled + 1).min(n);
+        let m = self.filled as f64;
+        let samples = &self.ring[..self.filled.min(n)];
+        let (mut sf, mut sw, mut sw2) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+        for (f, w) in samples {
+            sf += f;
+            sw += w;
+            sw2 += w.norm_squared();
+        }
+        let mean_f = sf / m;
+        let var_f = samples
+            .iter()
+            .map(|(f, _)| (f - mean_f).norm_squared())
+            .sum::<f64>()
+            / (m - 1.0).max(1.0);
+        let (accel_sigma, gyro_rms) = (var_f.sqrt(), (sw2 / m).sqrt());
+        Stillness {
+            still: self.filled == n && accel_sigma <= self.accel_sigma && gyro_rms <= self.gyro_rms,
+            accel_sigma,
+            gyro_rms,
+            mean_rate: sw / m,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_quiet_window_is_still_and_a_shaken_one_is_not() {
+        let g = Vector3::new(0.0, 0.0, -9.8);
+        let w0 = Vector3::new(1e-5, 0.0, 4e-5);
+        let mut d = StillDetector::new(10, 0.05, 0.01);
+        for k in 0..9 {
+            let s = d.push(&(g + Vector3::repeat(0.01 * f64::from(k % 2))), &w0);
+            assert!(!s.still, "not full yet at {k}");
+        }
+        let s = d.push(&g, &w0);
+        assert!(s.still);
+        assert!((s.mean_rate - w0).norm() < 1e-18);
+        // Ten samples alternating ±0.01 on three axes: σ_f = √(3 · 0.01² · 10/9) · ½·2.
+        assert!(s.accel_sigma < 0.05 && s.accel_sigma > 0.0);
+        // One jolt makes the window move, until it leaves the window.
+        let s = d.push(&(g + Vector3::new(0.5, 0.0, 0.0)), &w0);
+        assert!(!s.still && s.accel_sigma > 0.1);
+        for _ in 0..9 {
+            assert!(!d.push(&g, &w0).still);
+        }
+        assert!(d.push(&g, &w0).still);
+        // Turning on the spot: the rate's rms is over its threshold.
+        let turn = Vector3::new(0.0, 0.0, 0.2);
+        for _ in 0..10 {
+            d.push(&g, &turn);
+        }
+        let s = d.push(&g, &turn);
+        assert!(!s.still && (s.gyro_rms - 0.2).abs() < 1e-12);
+        d.clear();
+        assert!(!d.push(&g, &w0).still);
+    }
+}
