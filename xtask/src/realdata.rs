@@ -60,6 +60,9 @@ struct Labeled {
     /// Drawn in the outage-end figure.
     #[serde(default)]
     figure: bool,
+    /// Run the smoother (variants only).
+    #[serde(default)]
+    smooth: bool,
 }
 
 fn read_manifest(root: &Path) -> Result<Manifest> {
@@ -86,22 +89,48 @@ fn overrides(sets: &[&BTreeMap<String, toml::Value>]) -> Overrides {
     o
 }
 
-fn run_all(root: &Path, m: &Manifest) -> Result<(Vec<Done>, Vec<f64>)> {
+/// The first smoothed variant, if any.
+fn smoothed_variant(m: &Manifest) -> Option<usize> {
+    m.variant.iter().position(|v| v.smooth)
+}
+
+/// Wall times, s, sorted: of the main variant and of the first smoothed one.
+#[derive(Default)]
+struct Timings {
+    main: Vec<f64>,
+    smoothed: Vec<f64>,
+}
+
+fn median(v: &[f64]) -> f64 {
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+fn run_all(root: &Path, m: &Manifest) -> Result<(Vec<Done>, Timings)> {
     let path = root.join("configs/real").join(&m.scenario);
     let mut done = Vec::new();
-    let mut timings = Vec::new();
+    let mut timings = Timings::default();
+    let sv = smoothed_variant(m);
     for (si, s) in m.schedule.iter().enumerate() {
         for (vi, v) in m.variant.iter().enumerate() {
             let sc = Scenario::from_file_with(&path, &overrides(&[&s.set, &v.set]))
                 .with_context(|| format!("{} / {}", s.label, v.label))?;
-            let run = navigate_aided(&sc, AidedOptions::default())
+            let opts = AidedOptions {
+                rate_imu: false,
+                smooth: v.smooth,
+            };
+            let run = navigate_aided(&sc, opts)
                 .map_err(|e| anyhow::anyhow!("{} / {}: {e}", s.label, v.label))?;
-            if si == 0 && vi == 0 {
-                timings.push(run.summary.wall_s);
+            let timed = match () {
+                () if si == 0 && vi == 0 => Some(&mut timings.main),
+                () if si == 0 && Some(vi) == sv => Some(&mut timings.smoothed),
+                () => None,
+            };
+            if let Some(t) = timed {
+                t.push(run.summary.wall_s);
                 for _ in 1..TIMED_RUNS {
-                    let again = navigate_aided(&sc, AidedOptions::default())
+                    let again = navigate_aided(&sc, opts)
                         .map_err(|e| anyhow::anyhow!("timing run: {e}"))?;
-                    timings.push(again.summary.wall_s);
+                    t.push(again.summary.wall_s);
                 }
             }
             eprintln!(
@@ -124,7 +153,8 @@ fn run_all(root: &Path, m: &Manifest) -> Result<(Vec<Done>, Vec<f64>)> {
             });
         }
     }
-    timings.sort_by(f64::total_cmp);
+    timings.main.sort_by(f64::total_cmp);
+    timings.smoothed.sort_by(f64::total_cmp);
     Ok((done, timings))
 }
 
@@ -150,7 +180,7 @@ fn outage_rows(csv: &str) -> Vec<Value> {
         .collect()
 }
 
-fn results_json(m: &Manifest, done: &[Done], timings: &[f64]) -> Value {
+fn results_json(m: &Manifest, done: &[Done], timings: &Timings) -> Value {
     let runs: Vec<Value> = done
         .iter()
         .map(|d| {
@@ -167,8 +197,12 @@ fn results_json(m: &Manifest, done: &[Done], timings: &[f64]) -> Value {
         "scenario": m.scenario,
         "runs": runs,
         "run_time_s": {
-            "median": timings.get(timings.len() / 2).copied().unwrap_or(f64::NAN),
-            "samples": timings,
+            "median": median(&timings.main),
+            "samples": timings.main,
+        },
+        "smoothed_run_time_s": {
+            "median": median(&timings.smoothed),
+            "samples": timings.smoothed,
         },
     })
 }
@@ -411,6 +445,60 @@ fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
             legend: Legend::Upper,
         }],
     )?;
+    // The stationarity detector over the GNSS speed.
+    if let Some(st) = &main.summary.still {
+        let speed: Vec<(f64, f64)> = main.gnss_speed.clone();
+        let periods: Vec<(f64, f64)> = st.periods_s.iter().map(|[a, b]| (*a, *b)).collect();
+        save(
+            &out.join("still"),
+            &[Chart {
+                title: format!(
+                    "{}: standing periods found by the detector (from the filter's start)",
+                    m.variant[0].label
+                ),
+                x_label: "time after the first GNSS epoch, s".into(),
+                y_label: "GNSS horizontal speed, m/s".into(),
+                series: vec![Series::line(
+                    "GNSS speed (every epoch, withheld too)",
+                    speed,
+                    c[0],
+                )],
+                log_x: false,
+                log_y: false,
+                band: None,
+                vbands: Some((periods, "detector: standing (ZUPT, ZARU)".into())),
+                legend: Legend::Upper,
+            }],
+        )?;
+    }
+    // Forward against smoothed.
+    if let Some(sv) = smoothed_variant(m)
+        && let Some(sd) = done.iter().find(|d| d.schedule == 0 && d.variant == sv)
+    {
+        let h = |ep: &[EpochError]| -> Vec<(f64, f64)> {
+            ep.iter()
+                .filter(|e| e.outage.is_some())
+                .filter_map(|e| e.error_ned.map(|d| (e.t, d[0].hypot(d[1]).max(1e-3))))
+                .collect()
+        };
+        save(
+            &out.join("smoothed"),
+            &[Chart {
+                title: "horizontal error inside the outages: forward and smoothed".into(),
+                x_label: "time after the first GNSS epoch, s".into(),
+                y_label: "m".into(),
+                series: vec![
+                    Series::line(m.variant[0].label.clone(), h(ep), c[0]).markers(),
+                    Series::line(m.variant[sv].label.clone(), h(&sd.run.epochs), c[2]).markers(),
+                ],
+                log_x: false,
+                log_y: true,
+                band: None,
+                vbands: Some((spans.clone(), "GNSS outage".into())),
+                legend: Legend::Lower,
+            }],
+        )?;
+    }
     // NIS.
     let (lo, hi) = (main.summary.nis.bounds_95[0], main.summary.nis.bounds_95[1]);
     let mut nis = Vec::new();
@@ -440,7 +528,15 @@ fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
     Ok(())
 }
 
-fn report(m: &Manifest, done: &[Done], timings: &[f64]) -> Result<String> {
+/// The largest horizontal error inside each outage of a run (m), in order.
+fn max_inside(run: &AidedRun) -> Vec<f64> {
+    outage_rows(&run.outages)
+        .iter()
+        .filter_map(|r| r["max_h_m"].as_f64())
+        .collect()
+}
+
+fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<String> {
     let main = &done[0].run;
     let p = &m.publisher;
     let s = &main.summary;
@@ -470,14 +566,52 @@ fn report(m: &Manifest, done: &[Done], timings: &[f64]) -> Result<String> {
     v.insert("max", n(x.end_h_max_m));
     v.insert("inside", pct(x.inside_3sigma));
     v.insert("rms", n(x.rms_h_m));
+    v.insert("run_time", format!("{:.3}", median(&timings.main)));
+    v.insert("timed_runs", timings.main.len().to_string());
+    let sv = smoothed_variant(m).context("the manifest has no smoothed variant")?;
+    let sm = &done
+        .iter()
+        .find(|d| d.schedule == 0 && d.variant == sv)
+        .context("no smoothed run")?
+        .run;
+    let mut per = max_inside(sm);
+    per.sort_by(f64::total_cmp);
+    v.insert("smoothed", m.variant[sv].label.clone());
+    v.insert("s_worst", n(per.last().copied().unwrap_or(f64::NAN)));
+    v.insert("s_median", n(median_of(&per)));
+    v.insert("s_time", format!("{:.3}", median(&timings.smoothed)));
+    let fw: Vec<f64> = max_inside(main);
     v.insert(
-        "run_time",
+        "f_worst_inside",
+        n(fw.iter().copied().fold(f64::NAN, f64::max)),
+    );
+    v.insert(
+        "s_inside",
+        pct(sm
+            .summary
+            .scores
+            .as_ref()
+            .map_or(f64::NAN, |x| x.inside_3sigma)),
+    );
+    let st = s
+        .still
+        .as_ref()
+        .context("the main run has no stationarity detector")?;
+    v.insert(
+        "still",
         format!(
-            "{:.3}",
-            timings.get(timings.len() / 2).copied().unwrap_or(f64::NAN)
+            "{} standing periods, {:.1} s in all ({}; vetoed by a GNSS speed above the threshold \
+             for {:.1} s)",
+            st.periods_s.len(),
+            st.still_s,
+            st.periods_s
+                .iter()
+                .map(|[a, b]| format!("{a:.1}–{b:.1} s"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            st.vetoed_s
         ),
     );
-    v.insert("timed_runs", timings.len().to_string());
     v.insert("p_median", n(p.end_h_median_m));
     v.insert("p_mean", n(p.end_h_mean_m));
     v.insert("p_max", n(p.end_h_max_m));
@@ -517,7 +651,8 @@ fn report(m: &Manifest, done: &[Done], timings: &[f64]) -> Result<String> {
         format!(
             "{} position and {} velocity updates used, {} and {} rejected by the χ² gate \
              (NIS > {:.2}), {} gate recoveries; {} epochs withheld; {} NHC updates used, {} \
-             rejected, {} skipped while turning",
+             rejected, {} skipped while turning; {} ZUPT and {} ZARU updates used, {} and {} \
+             rejected",
             c.position_used,
             c.velocity_used,
             c.position_rejected,
@@ -527,7 +662,11 @@ fn report(m: &Manifest, done: &[Done], timings: &[f64]) -> Result<String> {
             c.withheld,
             c.nhc_used,
             c.nhc_rejected,
-            c.nhc_skipped
+            c.nhc_skipped,
+            c.zupt_used,
+            c.zaru_used,
+            c.zupt_rejected,
+            c.zaru_rejected
         ),
     );
     v.insert(
@@ -543,6 +682,14 @@ fn report(m: &Manifest, done: &[Done], timings: &[f64]) -> Result<String> {
         ),
     );
     fill(TEMPLATE, &v)
+}
+
+fn median_of(sorted: &[f64]) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        k if k % 2 == 1 => sorted[k / 2],
+        k => 0.5 * (sorted[k / 2 - 1] + sorted[k / 2]),
+    }
 }
 
 /// Runs the plan and writes the report into `out` (default: the

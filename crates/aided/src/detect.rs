@@ -22,7 +22,8 @@
 use nalgebra::Vector3;
 
 /// The detector (see the module docs). It keeps the window in a ring
-/// allocated once.
+/// allocated once, and running sums over it (recomputed from the ring once
+/// per turn, so rounding does not accumulate).
 #[derive(Clone, Debug)]
 pub struct StillDetector {
     accel_sigma: f64,
@@ -30,6 +31,25 @@ pub struct StillDetector {
     ring: Vec<(Vector3<f64>, Vector3<f64>)>,
     head: usize,
     filled: usize,
+    sums: Sums,
+}
+
+/// Σf, Σ|f|², Σω, Σ|ω|² over the window.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    f: Vector3<f64>,
+    f2: f64,
+    w: Vector3<f64>,
+    w2: f64,
+}
+
+impl Sums {
+    fn add(&mut self, f: &Vector3<f64>, w: &Vector3<f64>, sign: f64) {
+        self.f += f * sign;
+        self.f2 += f.norm_squared() * sign;
+        self.w += w * sign;
+        self.w2 += w.norm_squared() * sign;
+    }
 }
 
 /// What the detector saw over its window.
@@ -58,6 +78,7 @@ impl StillDetector {
             ring: vec![(Vector3::zeros(), Vector3::zeros()); n],
             head: 0,
             filled: 0,
+            sums: Sums::default(),
         }
     }
 
@@ -70,34 +91,38 @@ impl StillDetector {
     /// Empties the window (after a gap in the log, say).
     pub fn clear(&mut self) {
         self.filled = 0;
+        self.head = 0;
+        self.sums = Sums::default();
     }
 
     /// Adds a sample and judges the window ending with it.
     pub fn push(&mut self, f: &Vector3<f64>, w: &Vector3<f64>) -> Stillness {
         let n = self.ring.len();
+        if self.filled == n {
+            let (of, ow) = self.ring[self.head];
+            self.sums.add(&of, &ow, -1.0);
+        }
         self.ring[self.head] = (*f, *w);
+        self.sums.add(f, w, 1.0);
         self.head = (self.head + 1) % n;
         self.filled = (self.filled + 1).min(n);
-        let m = self.filled as f64;
-        let samples = &self.ring[..self.filled.min(n)];
-        let (mut sf, mut sw, mut sw2) = (Vector3::zeros(), Vector3::zeros(), 0.0);
-        for (f, w) in samples {
-            sf += f;
-            sw += w;
-            sw2 += w.norm_squared();
+        if self.head == 0 {
+            let mut s = Sums::default();
+            for (f, w) in &self.ring[..self.filled] {
+                s.add(f, w, 1.0);
+            }
+            self.sums = s;
         }
-        let mean_f = sf / m;
-        let var_f = samples
-            .iter()
-            .map(|(f, _)| (f - mean_f).norm_squared())
-            .sum::<f64>()
-            / (m - 1.0).max(1.0);
-        let (accel_sigma, gyro_rms) = (var_f.sqrt(), (sw2 / m).sqrt());
+        let m = self.filled as f64;
+        let s = &self.sums;
+        // Σ|f − f̄|² = Σ|f|² − |Σf|²/m (f64 keeps ~1e-12 of |f|² ≈ 100).
+        let var_f = ((s.f2 - s.f.norm_squared() / m) / (m - 1.0).max(1.0)).max(0.0);
+        let (accel_sigma, gyro_rms) = (var_f.sqrt(), (s.w2 / m).max(0.0).sqrt());
         Stillness {
             still: self.filled == n && accel_sigma <= self.accel_sigma && gyro_rms <= self.gyro_rms,
             accel_sigma,
             gyro_rms,
-            mean_rate: sw / m,
+            mean_rate: s.w / m,
         }
     }
 }
@@ -118,7 +143,18 @@ mod tests {
         let s = d.push(&g, &w0);
         assert!(s.still);
         assert!((s.mean_rate - w0).norm() < 1e-18);
-        // Ten samples alternating ±0.01 on three axes: σ_f = √(3 · 0.01² · 10/9) · ½·2.
+        // The running sums agree with the statistics computed directly.
+        let f: Vec<Vector3<f64>> = (0..10)
+            .map(|k| g + Vector3::repeat(0.01 * f64::from(u8::from(k < 9) * (k % 2))))
+            .collect();
+        let mean = f.iter().sum::<Vector3<f64>>() / 10.0;
+        let direct = (f.iter().map(|x| (x - mean).norm_squared()).sum::<f64>() / 9.0).sqrt();
+        assert!(
+            (s.accel_sigma - direct).abs() < 1e-9,
+            "{} {direct}",
+            s.accel_sigma
+        );
+        // Nine samples alternating by 0.01 on three axes: a small spread.
         assert!(s.accel_sigma < 0.05 && s.accel_sigma > 0.0);
         // One jolt makes the window move, until it leaves the window.
         let s = d.push(&(g + Vector3::new(0.5, 0.0, 0.0)), &w0);

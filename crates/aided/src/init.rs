@@ -1,9 +1,11 @@
 //! Starting a filter on a log: levelling from the accelerometers while the
-//! vehicle stands, the gyro biases from the same window, and the heading
-//! from the GNSS course once the vehicle moves.
+//! vehicle stands, the gyro biases from the same window, the heading by
+//! gyrocompassing where the gyros can see the Earth's rotation, and from
+//! the GNSS course once the vehicle moves where they cannot (MEMS).
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use sins_earth::Site;
+use sins_earth::wgs84::OMEGA_IE;
 
 /// Roll and pitch (rad) from the mean specific force `f` of a vehicle at
 /// rest, in body axes: a level body reads `[0, 0, −g]`, so
@@ -35,6 +37,43 @@ pub fn gyro_bias_at_rest(w: &Vector3<f64>, roll: f64, pitch: f64, lat: f64) -> V
     );
     let w_down = site.earth_rate().z;
     w - down_b * w_down
+}
+
+/// Gyrocompassing: the heading (rad) of a vehicle at rest from the mean
+/// rate `w` (body axes, rad/s) with its roll and pitch known. The rate
+/// levelled into the heading-free frame `ω_l = R_y(pitch) R_x(roll) ω` sees
+/// the Earth's rate `[Ω cos φ cos ψ, −Ω cos φ sin ψ, −Ω sin φ]`, so
+/// `ψ = atan2(−ω_l,y, ω_l,x)`. A horizontal gyro bias `b` turns it by about
+/// `b / (Ω cos φ)`: see [`gyrocompass_sigma`].
+///
+/// ```
+/// use nalgebra::{UnitQuaternion, Vector3};
+/// use sins_earth::Site;
+/// // A level IMU heading 30° east of north at 45° N.
+/// let c = UnitQuaternion::from_euler_angles(0.0, 0.0, 30f64.to_radians());
+/// let w_body = c.inverse() * Site::new(0.785, 0.0).earth_rate();
+/// let yaw = sins_aided::init::gyrocompass(&w_body, 0.0, 0.0);
+/// assert!((yaw - 30f64.to_radians()).abs() < 1e-12);
+/// ```
+#[must_use]
+pub fn gyrocompass(w: &Vector3<f64>, roll: f64, pitch: f64) -> f64 {
+    let wl = UnitQuaternion::from_euler_angles(roll, pitch, 0.0) * w;
+    (-wl.y).atan2(wl.x)
+}
+
+/// The predicted 1σ (rad) of [`gyrocompass`]'s heading at latitude `lat`:
+/// `σ_ψ² = (σ_ω / (Ω cos φ))² + (tan φ · σ_level)²`, with `σ_ω` the 1σ of
+/// the mean horizontal rate (the gyro bias and the noise over the window,
+/// `√(σ_b² + N²/T)`) and `σ_level` that of the levelling (a tilt puts
+/// `Ω sin φ` of the vertical rate into the horizontal). Infinite at the
+/// poles.
+#[must_use]
+pub fn gyrocompass_sigma(rate_sigma: f64, level_sigma: f64, lat: f64) -> f64 {
+    let wh = OMEGA_IE * lat.cos().abs();
+    if wh <= 0.0 {
+        return f64::INFINITY;
+    }
+    (rate_sigma / wh).hypot(lat.tan() * level_sigma)
 }
 
 /// The heading (rad) of a vehicle moving at `v` (NED) without sideslip, and
@@ -126,7 +165,7 @@ pub struct AlignmentSigma {
 /// spread across the vertical (`sigma.accel_bias`) plus `σ_v²` along it.
 #[must_use]
 pub fn aligned_covariance<const D: usize>(
-    att: &nalgebra::UnitQuaternion<f64>,
+    att: &UnitQuaternion<f64>,
     g: f64,
     sigma: &AlignmentSigma,
 ) -> sins_ukf::Cov<D> {

@@ -115,6 +115,50 @@ enum Command {
         #[arg(long, value_parser = parse_isa)]
         isa: Option<Isa>,
     },
+    /// Static alignment of an IMU log on the rotating Earth: roll and pitch
+    /// by levelling, the heading by gyrocompassing where the gyros can see
+    /// the Earth's rotation (refused, with the reason, where the predicted
+    /// σ exceeds --max-yaw-sigma-deg: MEMS), each with its predicted σ:
+    /// DIR/alignment.json.
+    Align {
+        /// The IMU log: CSV of rates (t,fx,fy,fz,wx,wy,wz) or increments
+        /// (t,dthx,dthy,dthz,dvx,dvy,dvz), a KF-GINS IMU text, or a raw CSV
+        /// with --timetag.
+        imu: PathBuf,
+        /// Latitude, degrees.
+        #[arg(long, allow_hyphen_values = true)]
+        lat_deg: f64,
+        /// Longitude, degrees.
+        #[arg(long, allow_hyphen_values = true)]
+        lon_deg: f64,
+        /// Ellipsoidal height, m.
+        #[arg(long, allow_hyphen_values = true)]
+        h_m: f64,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// The RTKLIB TIMETAG of a raw IMU CSV (g, °/s, logger ms).
+        #[arg(long)]
+        timetag: Option<PathBuf>,
+        /// The static window's start, in the log's time stamps (s; a raw CSV
+        /// with --timetag: seconds since its start). Default: the first sample.
+        #[arg(long, allow_hyphen_values = true)]
+        from: Option<f64>,
+        /// The window's end (default: the last sample).
+        #[arg(long, allow_hyphen_values = true)]
+        to: Option<f64>,
+        /// The IMU's mount: roll, pitch, yaw of IMU axes → body axes,
+        /// degrees (as imu.mount_rpy_deg); default: the IMU's own axes.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        mount_rpy_deg: Option<Vec<f64>>,
+        /// The sensor preset whose bias figures give the predicted σ (the
+        /// noise is measured from the window).
+        #[arg(long, default_value = "adis16488")]
+        sensor: String,
+        /// The largest heading σ accepted from gyrocompassing, degrees.
+        #[arg(long, default_value_t = 5.0)]
+        max_yaw_sigma_deg: f64,
+    },
     /// Overlapping Allan deviation of each IMU column: DIR/adev.csv, and the
     /// noise figures N, B, K read off it.
     Allan {
@@ -195,6 +239,94 @@ fn simulate_cmd(
         sc.steps(),
         sc.dt()
     );
+    Ok(())
+}
+
+/// `sins align`'s arguments.
+struct AlignArgs<'a> {
+    imu: &'a std::path::Path,
+    lat_deg: f64,
+    lon_deg: f64,
+    h_m: f64,
+    out: &'a std::path::Path,
+    timetag: Option<&'a std::path::Path>,
+    from: Option<f64>,
+    to: Option<f64>,
+    mount_rpy_deg: Option<&'a [f64]>,
+    sensor: &'a str,
+    max_yaw_sigma_deg: f64,
+}
+
+fn align_cmd(a: &AlignArgs<'_>) -> Result<(), ExitCode> {
+    let bad = |msg: String| {
+        eprintln!("error: {msg}");
+        ExitCode::from(2)
+    };
+    for (name, v, lim) in [
+        ("--lat-deg", a.lat_deg, 90.0),
+        ("--lon-deg", a.lon_deg, 360.0),
+        ("--h-m", a.h_m, 1e5),
+    ] {
+        if !v.is_finite() || v.abs() > lim {
+            return Err(bad(format!("{name} {v} is out of range (|value| ≤ {lim})")));
+        }
+    }
+    if !(a.max_yaw_sigma_deg.is_finite() && a.max_yaw_sigma_deg > 0.0) {
+        return Err(bad(format!(
+            "--max-yaw-sigma-deg must be > 0, got {}",
+            a.max_yaw_sigma_deg
+        )));
+    }
+    let mount = match a.mount_rpy_deg {
+        Some(m) if m.len() == 3 && m.iter().all(|v| v.is_finite()) => {
+            realdata::align::mount_from_rpy_deg([m[0], m[1], m[2]])
+        }
+        Some(m) => {
+            return Err(bad(format!(
+                "--mount-rpy-deg needs three finite angles (roll,pitch,yaw), got {m:?}"
+            )));
+        }
+        None => realdata::align::mount_from_rpy_deg([0.0; 3]),
+    };
+    let model = realdata::align::preset(a.sensor).map_err(|e| bad(format!("--sensor: {e}")))?;
+    let req = realdata::align::AlignRequest {
+        imu: a.imu,
+        timetag: a.timetag,
+        lat: a.lat_deg.to_radians(),
+        lon: a.lon_deg.to_radians(),
+        h: a.h_m,
+        from: a.from,
+        to: a.to,
+        mount,
+        sensor: &model,
+        sensor_name: a.sensor,
+        max_yaw_sigma: a.max_yaw_sigma_deg.to_radians(),
+    };
+    let al = realdata::align::align(&req).map_err(|e| bad(e.to_string()))?;
+    for w in &al.warnings {
+        eprintln!("warning: {w}");
+    }
+    write(&a.out.join("alignment.json"), &al.json())?;
+    match (&al.yaw_deg, &al.heading_refused) {
+        (Some(y), _) => println!(
+            "{}: roll {:.3}°, pitch {:.3}° (σ {:.3}°), heading {:.2}° (σ {:.2}°) over {} samples",
+            al.method,
+            al.roll_deg,
+            al.pitch_deg,
+            al.roll_sigma_deg,
+            y,
+            al.yaw_sigma_deg,
+            al.samples
+        ),
+        (None, Some(why)) => {
+            println!(
+                "{}: roll {:.3}°, pitch {:.3}° (σ {:.3}°) over {} samples",
+                al.method, al.roll_deg, al.pitch_deg, al.roll_sigma_deg, al.samples
+            );
+            eprintln!("heading refused: {why}");
+        }
+        (None, None) => {}
+    }
     Ok(())
 }
 
@@ -392,6 +524,31 @@ fn main() -> ExitCode {
             },
             isa,
         )),
+        Command::Align {
+            imu,
+            lat_deg,
+            lon_deg,
+            h_m,
+            out,
+            timetag,
+            from,
+            to,
+            mount_rpy_deg,
+            sensor,
+            max_yaw_sigma_deg,
+        } => done(align_cmd(&AlignArgs {
+            imu: &imu,
+            lat_deg,
+            lon_deg,
+            h_m,
+            out: &out,
+            timetag: timetag.as_deref(),
+            from,
+            to,
+            mount_rpy_deg: mount_rpy_deg.as_deref(),
+            sensor: &sensor,
+            max_yaw_sigma_deg,
+        })),
         Command::Allan { imu, out } => done(allan_cmd(&imu, &out)),
         Command::Check { scenario } => match Scenario::from_file(&scenario) {
             Ok(sc) => {

@@ -577,3 +577,121 @@ fn earth_logs_in_g_or_out_of_order_are_refused_with_the_line() {
         "nothing written on bad input"
     );
 }
+
+fn repo(p: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(p)
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn align_writes_alignment_json_and_refuses_a_mems_heading() {
+    let d = tmp("align");
+    let out = sins()
+        .args([
+            "align",
+            &repo("data/drive_0708/imu_1934.csv"),
+            "--timetag",
+            &repo("data/drive_0708/imu_1934.csv.tag"),
+            "--lat-deg",
+            "40.0966",
+            "--lon-deg",
+            "-105.1474",
+            "--h-m",
+            "1601.5",
+            "--from",
+            "0",
+            "--to",
+            "30",
+            "--mount-rpy-deg=-179.3639,6.7603,-174.6124",
+            "--out",
+            d.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("heading refused") && err.contains("GNSS course"),
+        "{err}"
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("alignment.json")).unwrap()).unwrap();
+    for k in [
+        "roll_deg",
+        "pitch_deg",
+        "roll_sigma_deg",
+        "pitch_sigma_deg",
+        "yaw_sigma_deg",
+    ] {
+        assert!(j[k].as_f64().is_some(), "{k}: {j}");
+    }
+    assert!(j["yaw_deg"].is_null());
+    assert_eq!(j["method"], "levelling (heading refused)");
+    assert!((j["roll_deg"].as_f64().unwrap() + 1.17).abs() < 0.05);
+    // Bad arguments: exit 2 with the reason, nothing written.
+    let d2 = tmp("align-bad");
+    for (args, want) in [
+        (vec!["--lat-deg", "95"], "--lat-deg 95 is out of range"),
+        (
+            vec!["--lat-deg", "40", "--sensor", "nope"],
+            "unknown sensor preset",
+        ),
+        (
+            vec!["--lat-deg", "40", "--mount-rpy-deg", "1,2"],
+            "three finite angles",
+        ),
+    ] {
+        let mut a = vec![
+            "align".to_owned(),
+            repo("data/drive_0708/imu_1934.csv"),
+            "--timetag".into(),
+            repo("data/drive_0708/imu_1934.csv.tag"),
+            "--lon-deg".into(),
+            "0".into(),
+            "--h-m".into(),
+            "0".into(),
+            "--out".into(),
+            d2.to_string_lossy().into_owned(),
+        ];
+        a.extend(args.iter().map(|s| (*s).to_owned()));
+        let out = sins().args(&a).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(want), "{want}: {err}");
+        assert!(!d2.join("alignment.json").exists());
+    }
+}
+
+#[test]
+fn navigate_smooth_writes_the_forward_solution_beside_the_smoothed_one() {
+    let d = tmp("smooth");
+    let out = sins()
+        .args([
+            "navigate",
+            &repo("configs/real/drive_0708.toml"),
+            "--out",
+            d.to_str().unwrap(),
+            "--smooth",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let nav = std::fs::read_to_string(d.join("nav.csv")).unwrap();
+    let fwd = std::fs::read_to_string(d.join("forward.csv")).unwrap();
+    assert_eq!(nav.lines().next(), fwd.lines().next());
+    assert_eq!(nav.lines().count(), fwd.lines().count());
+    assert_ne!(nav, fwd);
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(j["smoothed"], true);
+    assert!(
+        j["forward_scores"]["max_h_m"].as_f64().unwrap() > j["scores"]["max_h_m"].as_f64().unwrap()
+    );
+}

@@ -73,11 +73,16 @@ fn simulate_into(dir: &Path) {
 
 /// The aided scenario over the simulated files (paths relative to `dir`).
 fn aided_text(kind: &str, extra: &str) -> String {
+    aided_text_from(SIM, kind, extra)
+}
+
+/// The same over the files simulated from another `base` scenario.
+fn aided_text_from(base: &str, kind: &str, extra: &str) -> String {
     format!(
         "{}\n[log]\nimu = \"imu.csv\"\nimu_start_gps_s = 1436038458.5\ngnss = \"gnss.csv\"\n\
          truth = \"truth.csv\"\n[gnss.outages]\nstart_s = 30.0\nlength_s = 15.0\nperiod_s = 30.0\n\
          end_margin_s = 10.0\n{extra}",
-        SIM.replace(
+        base.replace(
             "kind = \"none\"",
             &format!("kind = \"{kind}\"\nstates = 15")
         )
@@ -439,11 +444,11 @@ fn zero_velocity_updates_find_a_simulated_stop_and_hold_it_through_an_outage() {
     std::fs::write(dir.0.join("imu.csv"), &files.imu).unwrap();
     std::fs::write(dir.0.join("gnss.csv"), files.gnss.unwrap()).unwrap();
     let text = |zupt: bool| {
-        aided_text(
+        aided_text_from(
+            &stop,
             "ekf",
             &format!("[constraints]\nzupt = {zupt}\nzaru = {zupt}\n"),
         )
-        .replace(SIM, &stop)
     };
     let with = run(&dir.0, &text(true)).unwrap();
     let without = run(&dir.0, &text(false)).unwrap();
@@ -488,4 +493,45 @@ fn zero_velocity_updates_find_a_simulated_stop_and_hold_it_through_an_outage() {
 fn end_error(run: &AidedRun, outage: usize) -> f64 {
     let row = run.outages.lines().nth(outage + 1).unwrap();
     row.split(',').nth(4).unwrap().parse().unwrap()
+}
+
+#[test]
+fn a_gyro_that_sees_the_earth_turning_sets_the_heading_while_standing() {
+    // SIM's drive with a sensor that can gyrocompass (0.7 °/h turn-on gyro
+    // bias) instead of the MEMS part: the heading comes from the 20 s
+    // standing period, not from the course.
+    let good = SIM.replace(
+        "preset = \"adis16488\"",
+        "preset = \"ideal\"\ngyro = { noise_density_dps_rthz = 0.0001, bias_sigma_dps = 0.0002 }\n\
+         accel = { noise_density_mg_rthz = 0.02, bias_sigma_mg = 0.5 }",
+    );
+    assert_ne!(good, SIM);
+    let dir = temp("compass");
+    let sc = Scenario::from_text(&good, Path::new("sim.toml")).unwrap();
+    let files = simulate(&sc, sc.earth().unwrap(), 3, 0);
+    std::fs::write(dir.0.join("truth.csv"), &files.truth).unwrap();
+    std::fs::write(dir.0.join("imu.csv"), &files.imu).unwrap();
+    std::fs::write(dir.0.join("gnss.csv"), files.gnss.unwrap()).unwrap();
+    let r = run(&dir.0, &aided_text_from(&good, "ekf", "")).unwrap();
+    let s = &r.summary.start;
+    assert_eq!(s.heading, "gyrocompass", "{s:?}");
+    assert!(s.yaw_t_s.is_none());
+    let sigma = s.gyrocompass_sigma_deg.unwrap();
+    // The first row's heading against the truth's −6°, within 3σ.
+    let row: Vec<f64> = r
+        .nav
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let yaw = row[9];
+    eprintln!("gyrocompass heading {yaw:.3}° (truth −6°), σ {sigma:.3}°");
+    assert!(sigma < 5.0);
+    assert!((yaw + 6.0).abs() < 3.0 * sigma, "{yaw} vs −6 (σ {sigma})");
+    // The MEMS part of SIM cannot: the course sets it.
+    let mems = run(&dir.0, &aided_text("ekf", "")).unwrap();
+    assert_eq!(mems.summary.start.heading, "course");
+    assert!(mems.summary.start.gyrocompass_sigma_deg.unwrap() > 5.0);
 }

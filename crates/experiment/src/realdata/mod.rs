@@ -10,6 +10,7 @@
 use std::path::Path;
 
 pub mod aided;
+pub mod align;
 
 use nalgebra::Vector3;
 use sins_attitude::{EulerAngles, error_angle};

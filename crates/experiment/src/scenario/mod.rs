@@ -208,6 +208,8 @@ pub struct AidedStart {
     pub course_sigma: f64,
     /// Extra 1σ of the levelled roll and pitch, rad.
     pub level_sigma: f64,
+    /// Gyrocompass when its predicted heading σ is at most this, rad.
+    pub gyrocompass_max_sigma: f64,
 }
 
 /// The aided filter of an Earth-mode scenario.

@@ -375,6 +375,9 @@ pub struct AidedSpec {
     /// 1σ of the initial roll and pitch beyond the accelerometer bias / g,
     /// degrees.
     pub level_sigma_deg: f64,
+    /// The heading by gyrocompassing over the standing period when its
+    /// predicted 1σ is at most this, degrees (else from the course).
+    pub gyrocompass_max_sigma_deg: f64,
 }
 
 /// How the truth is made.

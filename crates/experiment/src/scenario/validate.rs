@@ -991,6 +991,10 @@ fn start_mode(spec: &ScenarioSpec, p: &mut Problems) -> AidedStart {
         ("aided.yaw_speed_mps", a.yaw_speed_mps),
         ("aided.course_sigma_deg", a.course_sigma_deg),
         ("aided.level_sigma_deg", a.level_sigma_deg),
+        (
+            "aided.gyrocompass_max_sigma_deg",
+            a.gyrocompass_max_sigma_deg,
+        ),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             p.push(k, format!("must be finite and ≥ 0, got {v}"));
@@ -1014,6 +1018,7 @@ fn start_mode(spec: &ScenarioSpec, p: &mut Problems) -> AidedStart {
         yaw_speed_mps: a.yaw_speed_mps,
         course_sigma: a.course_sigma_deg.to_radians(),
         level_sigma: a.level_sigma_deg.to_radians(),
+        gyrocompass_max_sigma: a.gyrocompass_max_sigma_deg.to_radians(),
     }
 }
 

@@ -67,6 +67,10 @@ pub struct AidedSummary {
     /// Whether `nav.csv`, `states.csv` and the scores are those of the
     /// Rauch–Tung–Striebel smoother (`--smooth`).
     pub smoothed: bool,
+    /// With the smoother: the wall time of its backward pass alone, s.
+    pub backward_s: Option<f64>,
+    /// With the smoother: the instants it kept (updates and output rows).
+    pub smoother_nodes: Option<usize>,
     /// The scores of `nav.csv`, when there is a truth.
     pub scores: Option<Scores>,
     /// With the smoother: the forward filter's scores (`forward.csv`).
@@ -94,6 +98,12 @@ pub struct StartSummary {
     pub gyro_bias_dps: [f64; 3],
     /// Accelerometer bias found at rest, mg.
     pub accel_bias_mg: [f64; 3],
+    /// How the heading was found: `gyrocompass` (over the standing
+    /// period), `course` (the GNSS course once moving) or `truth`.
+    pub heading: String,
+    /// The gyrocompass's predicted heading 1σ over the standing period
+    /// (degrees, at most 180), whether used or not (`aided.start = "align"`).
+    pub gyrocompass_sigma_deg: Option<f64>,
     /// Relative time of the heading's alignment from the course, s.
     pub yaw_t_s: Option<f64>,
     /// The heading then, degrees, and its σ.

@@ -47,6 +47,10 @@ pub(super) trait Smoothing<const D: usize> {
     fn smoothed(&self) -> Option<Result<Vec<(InsState, Cov<D>)>, FilterError>> {
         None
     }
+    /// The nodes recorded, when recording.
+    fn nodes(&self) -> Option<usize> {
+        None
+    }
 }
 impl<const D: usize> Smoothing<D> for Ekf<InsState, D> {}
 impl<const D: usize> Smoothing<D> for Ukf<InsState, D> {}
@@ -60,6 +64,9 @@ where
     }
     fn smoothed(&self) -> Option<Result<Vec<(InsState, Cov<D>)>, FilterError>> {
         Some(self.smooth())
+    }
+    fn nodes(&self) -> Option<usize> {
+        Some(Rts::nodes(self).len())
     }
 }
 
@@ -419,13 +426,17 @@ where
     }
 }
 
+/// What the smoother leaves of the forward run: its `nav.csv`, its scored
+/// epochs, and the backward pass's wall time (s).
+type Forward = (String, Vec<EpochResult>, f64);
+
 /// With a smoother: the backward pass, `nav.csv`, `states.csv` and the
 /// scored epochs replaced by the smoothed ones; returns the forward
 /// `nav.csv` and the forward epochs.
 fn smooth_outputs<F, const D: usize>(
     r: &mut Runner<'_, F, D>,
     earth: &EarthSettings,
-) -> Result<Option<(String, Vec<EpochResult>)>, LogRunError>
+) -> Result<Option<Forward>, LogRunError>
 where
     InsState: Manifold<D>,
     F: Filter<InsState, D> + Smoothing<D>,
@@ -433,9 +444,11 @@ where
     GnssPosition: Measurement<InsState, D, 3>,
     GnssVelocity: Measurement<InsState, D, 3>,
 {
+    let clock = Instant::now();
     let Some(sm) = r.nav.filter().smoothed() else {
         return Ok(None);
     };
+    let backward_s = clock.elapsed().as_secs_f64();
     let t_end = r.nav.time();
     let sm = sm.map_err(|e| {
         input(format!(
@@ -463,7 +476,7 @@ where
         res.ant = ant;
         res.p_h = pa.fixed_view::<2, 2>(0, 0).into_owned();
     }
-    Ok(Some((nav.into_string(), forward)))
+    Ok(Some((nav.into_string(), forward, backward_s)))
 }
 
 /// The detector's state when ZUPT or ZARU is on.
@@ -575,21 +588,22 @@ where
         )));
     };
     let e_start = inp.epochs[start_idx];
-    let (x0, p0, found, static_s) = match method {
+    let (x0, p0, found, static_s, heading) = match method {
         Method::Align { static_s } => {
             if pre.n == 0 {
                 return Err(input("no IMU sample inside the standing period"));
             }
             let k = pre.n as f64;
             let (f, w) = (pre.sum_f / k, pre.sum_w / k);
-            let (x, p, a) = start::align::<D>(earth, af, &e_start, &f, &w, static_s)?;
-            (x, p, a, static_s)
+            let (x, p, a, h) = start::align::<D>(earth, af, &e_start, &f, &w, static_s)?;
+            (x, p, a, static_s, Some(h))
         }
         Method::Truth(x) => (
             x,
             start::truth_covariance::<D>(af, &x),
             start::reported(&x),
             0.0,
+            None,
         ),
     };
     let filter = make(x0, p0).map_err(|e| input(format!("the filter could not start: {e}")))?;
@@ -617,7 +631,7 @@ where
         gate: chi2_quantile_exact(earth.aiding.gate_probability, 3.0),
         gate2: chi2_quantile_exact(earth.aiding.gate_probability, 2.0),
         yaw: None,
-        yaw_known: matches!(method, Method::Truth(_)),
+        yaw_known: matches!(method, Method::Truth(_)) || heading.is_some_and(|h| h.compass),
         withheld: 0,
         rejected_since: None,
         recoveries: 0,
@@ -667,7 +681,7 @@ where
     let (outages_csv, scores) = score(&r.results, &inp.windows, &clock, r.truth.is_some());
     let forward_scores = smoothed
         .as_ref()
-        .and_then(|(_, fw)| score(fw, &inp.windows, &clock, r.truth.is_some()).1);
+        .and_then(|(_, fw, _)| score(fw, &inp.windows, &clock, r.truth.is_some()).1);
     let c = r.nav.counts();
     let bounds = (
         chi2_quantile_exact(0.025, 3.0),
@@ -690,6 +704,13 @@ where
             pitch_deg: found.pitch.to_degrees(),
             gyro_bias_dps: found.gyro_bias.map(f64::to_degrees).into(),
             accel_bias_mg: (found.accel_bias / 9.806_65e-3).into(),
+            heading: match heading {
+                None => "truth",
+                Some(h) if h.compass => "gyrocompass",
+                Some(_) => "course",
+            }
+            .to_owned(),
+            gyrocompass_sigma_deg: heading.map(|h| h.sigma.to_degrees().min(180.0)),
             yaw_t_s: r.yaw.map(|y| y.0),
             yaw_deg: r.yaw.map(|y| y.1.to_degrees()),
             yaw_sigma_deg: r.yaw.map(|y| y.2.to_degrees()),
@@ -726,13 +747,15 @@ where
             bounds_95: [bounds.0, bounds.1],
         },
         smoothed: smoothed.is_some(),
+        backward_s: smoothed.as_ref().map(|s| s.2),
+        smoother_nodes: r.nav.filter().nodes(),
         scores,
         forward_scores,
         wall_s: wall.elapsed().as_secs_f64(),
     };
     let epochs = epoch_errors(&r.results, r.epochs);
     let (nav, forward) = match smoothed {
-        Some((forward_nav, _)) => (r.out.nav.into_string(), Some(forward_nav)),
+        Some((forward_nav, _, _)) => (r.out.nav.into_string(), Some(forward_nav)),
         None => (r.out.nav.into_string(), None),
     };
     Ok(AidedRun {

@@ -3,7 +3,10 @@
 
 use nalgebra::Vector3;
 use sins_aided::InsState;
-use sins_aided::init::{AlignmentSigma, StaticAlignment, aligned_covariance, static_alignment};
+use sins_aided::init::{
+    AlignmentSigma, StaticAlignment, aligned_covariance, gyrocompass, gyrocompass_sigma,
+    static_alignment,
+};
 use sins_attitude::EulerAngles;
 use sins_earth::Site;
 use sins_logs::imu::{ImuKind, ImuRecord};
@@ -212,7 +215,7 @@ pub(super) fn align<const D: usize>(
     f: &Vector3<f64>,
     w: &Vector3<f64>,
     static_s: f64,
-) -> Result<(InsState, Cov<D>, StaticAlignment), LogRunError> {
+) -> Result<(InsState, Cov<D>, StaticAlignment, Heading), LogRunError> {
     let pos = e.rec.pos;
     let g = Site::new(pos.lat, pos.h).gravity;
     if (f.norm() - g).abs() > 0.2 * g {
@@ -224,19 +227,43 @@ pub(super) fn align<const D: usize>(
             f.norm()
         )));
     }
-    let a = static_alignment(f, w, pos.lat, pos.h);
+    let mut a = static_alignment(f, w, pos.lat, pos.h);
+    let n = &af.noise;
+    // Gyrocompassing, where the gyro's bias and noise allow.
+    let avg = |d: &Vector3<f64>| d / static_s.sqrt();
+    let level = earth
+        .start_mode
+        .level_sigma
+        .hypot(avg(&n.accel.density).max() / g);
+    let horiz = |v: Vector3<f64>| v.x.max(v.y);
+    let gm = n.gyro.bias_markov.map_or_else(Vector3::zeros, |(s, _)| s);
+    let rate_sigma = horiz(n.gyro.bias_sigma)
+        .hypot(horiz(gm))
+        .hypot(horiz(avg(&n.gyro.density)));
+    let compass_sigma = gyrocompass_sigma(rate_sigma, level, pos.lat);
+    let compass = compass_sigma <= earth.start_mode.gyrocompass_max_sigma;
+    let yaw = if compass {
+        gyrocompass(w, a.roll, a.pitch)
+    } else {
+        0.0
+    };
     let att = EulerAngles {
-        yaw: 0.0,
+        yaw,
         pitch: a.pitch,
         roll: a.roll,
     }
     .to_quaternion();
-    let n = &af.noise;
+    if compass {
+        // The whole Earth rate is known now: the rest of the mean rate is bias.
+        a.gyro_bias = w - att.inverse() * Site::new(pos.lat, pos.h).earth_rate();
+    }
+    let heading = Heading {
+        compass,
+        sigma: compass_sigma,
+    };
     let lever = earth.lever_arm;
     // The gyro bias after averaging: the white noise over the period, and
     // the in-run instability on top.
-    let avg = |d: &Vector3<f64>| d / static_s.sqrt();
-    let gm = n.gyro.bias_markov.map_or_else(Vector3::zeros, |(s, _)| s);
     let bg_sigma = avg(&n.gyro.density)
         .zip_map(&gm, f64::hypot)
         .map(|v| v.max(1e-6));
@@ -249,11 +276,12 @@ pub(super) fn align<const D: usize>(
     let sigma = AlignmentSigma {
         position: pc.diagonal().map(|v| v.sqrt() + lever.norm()),
         velocity: vel_sigma.map(|v| v.max(0.01)),
-        level: earth
-            .start_mode
-            .level_sigma
-            .hypot(avg(&n.accel.density).max() / g),
-        yaw: UNKNOWN_YAW_SIGMA,
+        level,
+        yaw: if compass {
+            compass_sigma
+        } else {
+            UNKNOWN_YAW_SIGMA
+        },
         gyro_bias: bg_sigma,
         accel_bias: n.accel.bias_sigma.map(|v| v.max(1e-3)),
         accel_bias_vertical: (avg(&n.accel.density).max())
@@ -269,7 +297,15 @@ pub(super) fn align<const D: usize>(
     });
     x.bg = a.gyro_bias;
     x.ba = a.accel_bias;
-    Ok((x, aligned_covariance::<D>(&att, g, &sigma), a))
+    Ok((x, aligned_covariance::<D>(&att, g, &sigma), a, heading))
+}
+
+/// Whether the standing period's gyrocompass set the heading, and its
+/// predicted 1σ (rad).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Heading {
+    pub(super) compass: bool,
+    pub(super) sigma: f64,
 }
 
 /// The covariance of a start from the truth: small navigation errors, the
