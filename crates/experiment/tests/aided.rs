@@ -535,3 +535,49 @@ fn a_gyro_that_sees_the_earth_turning_sets_the_heading_while_standing() {
     assert_eq!(mems.summary.start.heading, "course");
     assert!(mems.summary.start.gyrocompass_sigma_deg.unwrap() > 5.0);
 }
+
+#[test]
+fn a_fine_alignment_runs_the_filter_with_zero_velocity_over_the_standing() {
+    let dir = temp("fine");
+    simulate_into(&dir.0);
+    let coarse = run(&dir.0, &aided_text("ekf", "")).unwrap();
+    let fine = run(
+        &dir.0,
+        &aided_text("ekf", "").replace("[filter]", "[aided]\nfine_align_s = 10.0\n[filter]"),
+    )
+    .unwrap();
+    let (c, f) = (&coarse.summary, &fine.summary);
+    // The filter starts 10 s earlier and holds zero velocity at 10 Hz
+    // until the standing period's end (20 s).
+    assert!(
+        (c.start.t_s - f.start.t_s - 10.0).abs() < 0.3,
+        "{} {}",
+        c.start.t_s,
+        f.start.t_s
+    );
+    assert_eq!(c.counts.fine_zupt_used, 0);
+    assert!(
+        (95..=101).contains(&f.counts.fine_zupt_used),
+        "{}",
+        f.counts.fine_zupt_used
+    );
+    assert_eq!(f.counts.fine_zupt_rejected, 0);
+    // Still consistent on a known model, and no worse than the coarse one.
+    let (x, y) = (f.scores.as_ref().unwrap(), c.scores.as_ref().unwrap());
+    eprintln!(
+        "fine: outage-end median {:.3} m, inside 3σ {:.3}; coarse {:.3} m, {:.3}",
+        x.end_h_median_m, x.inside_3sigma, y.end_h_median_m, y.inside_3sigma
+    );
+    assert!(x.inside_3sigma > 0.9, "{}", x.inside_3sigma);
+    assert!(
+        x.end_h_max_m < 1.2 * y.end_h_max_m,
+        "{} vs {}",
+        x.end_h_max_m,
+        y.end_h_max_m
+    );
+    assert!(
+        (2.25..3.75).contains(&f.nis.position_mean),
+        "{}",
+        f.nis.position_mean
+    );
+}

@@ -114,6 +114,9 @@ pub struct Constraints {
     pub zaru: Option<f64>,
     /// The stationarity detector (used when ZUPT or ZARU is on).
     pub still: Still,
+    /// The zero-velocity updates of a fine alignment (`aided.fine_align_s`),
+    /// on or off: (updates per second, 1σ m/s).
+    pub fine_zupt: (f64, f64),
 }
 
 /// The stationarity detector's settings (SI).
@@ -210,6 +213,9 @@ pub struct AidedStart {
     pub level_sigma: f64,
     /// Gyrocompass when its predicted heading σ is at most this, rad.
     pub gyrocompass_max_sigma: f64,
+    /// Fine alignment over the last this many seconds of the standing
+    /// period (0: none).
+    pub fine_align_s: f64,
 }
 
 /// The aided filter of an Earth-mode scenario.

@@ -378,6 +378,10 @@ pub struct AidedSpec {
     /// The heading by gyrocompassing over the standing period when its
     /// predicted 1σ is at most this, degrees (else from the course).
     pub gyrocompass_max_sigma_deg: f64,
+    /// Fine alignment: the filter starts this many seconds before the
+    /// standing period ends and runs with zero-velocity updates until then
+    /// (0: the coarse alignment over the whole period only).
+    pub fine_align_s: f64,
 }
 
 /// How the truth is made.

@@ -940,9 +940,9 @@ fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints {
     for (k, v) in still_keys {
         still_ok &= p.finite(k, &[v]);
     }
-    if still_ok && (c.zupt || c.zaru) {
+    if still_ok && (c.zupt || c.zaru || spec.aided.fine_align_s > 0.0) {
         for (k, v) in still_keys {
-            if k == "constraints.zupt_rate_hz" && !c.zupt {
+            if k.starts_with("constraints.still_") && !(c.zupt || c.zaru) {
                 continue;
             }
             if v <= 0.0 {
@@ -967,6 +967,7 @@ fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints {
     }
     Constraints {
         zupt: c.zupt.then_some((c.zupt_rate_hz, c.zupt_sigma_mps)),
+        fine_zupt: (c.zupt_rate_hz, c.zupt_sigma_mps),
         zaru: c.zaru.then(|| c.zaru_sigma_dps.to_radians()),
         still: Still {
             window_s: c.still_window_s,
@@ -995,6 +996,7 @@ fn start_mode(spec: &ScenarioSpec, p: &mut Problems) -> AidedStart {
             "aided.gyrocompass_max_sigma_deg",
             a.gyrocompass_max_sigma_deg,
         ),
+        ("aided.fine_align_s", a.fine_align_s),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             p.push(k, format!("must be finite and ≥ 0, got {v}"));
@@ -1019,6 +1021,7 @@ fn start_mode(spec: &ScenarioSpec, p: &mut Problems) -> AidedStart {
         course_sigma: a.course_sigma_deg.to_radians(),
         level_sigma: a.level_sigma_deg.to_radians(),
         gyrocompass_max_sigma: a.gyrocompass_max_sigma_deg.to_radians(),
+        fine_align_s: a.fine_align_s,
     }
 }
 

@@ -148,6 +148,11 @@ pub struct CountSummary {
     pub zaru_used: u64,
     /// Zero-rate updates rejected by the gate (3 dof).
     pub zaru_rejected: u64,
+    /// Fine alignment's zero-velocity updates applied (while standing at
+    /// the start, `aided.fine_align_s`).
+    pub fine_zupt_used: u64,
+    /// … rejected.
+    pub fine_zupt_rejected: u64,
 }
 
 /// What the stationarity detector found (with ZUPT or ZARU on).

@@ -132,6 +132,9 @@ struct Runner<'a, F, const D: usize> {
     used_since_row: bool,
     marks: Marks,
     still: Option<StillState>,
+    /// Fine alignment: zero-velocity updates until this time.
+    fine_until: f64,
+    fine: (u64, u64),
 }
 
 fn fail(e: &FilterError, t: f64) -> LogRunError {
@@ -159,6 +162,10 @@ where
             self.withheld += 1;
         } else if first && self.align_start {
             used = true; // the alignment put the filter here
+        } else if e.t <= self.fine_until && !self.yaw_known {
+            // Fine alignment with the heading unknown: zero velocity only
+            // (the antenna's lever arm would turn the fixes into a heading
+            // measurement the linearisation cannot take).
         } else {
             if let Some(st) = &mut self.still
                 && e.speed > self.earth.constraints.still.gnss_speed
@@ -302,10 +309,15 @@ where
         if inc.dt > 0.0 {
             self.nav.propagate(&inc).map_err(|e| fail(&e, t_k))?;
         }
-        self.constraints(&inc, t_k)?;
+        // The whole interval (not the part after a split at an epoch), so that
+        // the rates and the yaw rate see all of it.
+        self.constraints(&whole, t_k)?;
         // After the epochs inside the interval, so that their speed vetoes.
-        if let Some(mean_rate) = self.detect(&whole, t_k) {
-            self.stand(&inc, t_k, &mean_rate)?;
+        let still = self.detect(&whole, t_k);
+        if t_k <= self.fine_until {
+            self.fine_align(&whole, t_k)?;
+        } else if let Some(mean_rate) = still {
+            self.stand(&whole, t_k, &mean_rate)?;
         }
         if self.rate_imu {
             let (ant, _) = self.nav.antenna();
@@ -348,6 +360,22 @@ where
             st.since_zaru = st.detector.window();
             None
         }
+    }
+
+    /// Fine alignment: zero velocity at the ZUPT rate (its σ) while the
+    /// GNSS said the vehicle stands, whatever the detector says.
+    fn fine_align(&mut self, inc: &Increment, t_k: f64) -> Result<(), LogRunError> {
+        let c = &self.earth.constraints;
+        let (rate, sigma) = c.fine_zupt;
+        if (t_k * rate).floor() <= ((t_k - inc.dt) * rate).floor() {
+            return Ok(());
+        }
+        let u = self
+            .nav
+            .constrain(&ZeroVelocity { sigma }, self.gate)
+            .map_err(|e| fail(&e, t_k))?;
+        count(&mut self.fine, &u);
+        Ok(())
     }
 
     /// ZUPT at its rate and ZARU once per window while the vehicle stands.
@@ -589,7 +617,7 @@ where
     };
     let e_start = inp.epochs[start_idx];
     let (x0, p0, found, static_s, heading) = match method {
-        Method::Align { static_s } => {
+        Method::Align { static_s, .. } => {
             if pre.n == 0 {
                 return Err(input("no IMU sample inside the standing period"));
             }
@@ -628,6 +656,10 @@ where
         truth,
         rate_imu,
         align_start: matches!(method, Method::Align { .. }),
+        fine_until: match method {
+            Method::Align { fine_until, .. } => fine_until,
+            Method::Truth(_) => f64::NEG_INFINITY,
+        },
         gate: chi2_quantile_exact(earth.aiding.gate_probability, 3.0),
         gate2: chi2_quantile_exact(earth.aiding.gate_probability, 2.0),
         yaw: None,
@@ -643,6 +675,7 @@ where
         used_since_row: false,
         marks: Marks::default(),
         still: still_state(earth, af, dt),
+        fine: (0, 0),
     };
     r.epoch(start_idx, true)?;
     r.interval(first_inc, first_t)?;
@@ -732,6 +765,8 @@ where
             zupt_rejected: still.as_ref().map_or(0, |s| s.zupt.1),
             zaru_used: still.as_ref().map_or(0, |s| s.zaru.0),
             zaru_rejected: still.as_ref().map_or(0, |s| s.zaru.1),
+            fine_zupt_used: r.fine.0,
+            fine_zupt_rejected: r.fine.1,
         },
         still: still.map(|s| StillSummary {
             still_s: s.still_s,

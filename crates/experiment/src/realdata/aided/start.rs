@@ -26,6 +26,10 @@ pub(super) enum Method {
     Align {
         /// Its length, s.
         static_s: f64,
+        /// Fine alignment: the vehicle keeps standing until this relative
+        /// time, and the filter runs on with zero-velocity updates until
+        /// then (`f64::NEG_INFINITY`: none).
+        fine_until: f64,
     },
     /// From the truth at the start epoch.
     Truth(InsState),
@@ -91,7 +95,30 @@ pub(super) fn choose(
              (GNSS speed below {still} m/s); levelling needs at least {MIN_STATIC_S} s"
         )));
     }
-    Ok((end, Method::Align { static_s }))
+    // Fine alignment: the coarse one over the first part, the filter with
+    // zero-velocity updates over the last `fine_align_s` of the standing.
+    let fine = earth.start_mode.fine_align_s;
+    if fine > 0.0 && static_s - fine >= MIN_STATIC_S {
+        let t_coarse = epochs[end].t - fine;
+        let start = (first..=end)
+            .find(|&i| epochs[i].t >= t_coarse)
+            .unwrap_or(end);
+        let static_s = epochs[start].t - inputs.imu_first.max(0.0);
+        return Ok((
+            start,
+            Method::Align {
+                static_s,
+                fine_until: epochs[end].t,
+            },
+        ));
+    }
+    Ok((
+        end,
+        Method::Align {
+            static_s,
+            fine_until: f64::NEG_INFINITY,
+        },
+    ))
 }
 
 /// The IMU log as body-axis increments, with the gaps counted.
