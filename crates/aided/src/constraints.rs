@@ -1,5 +1,6 @@
 //! Motion constraints as filter updates: a land vehicle's non-holonomic
-//! constraint (NHC), zero velocity (ZUPT) and zero angular rate (ZARU).
+//! constraint (NHC), an odometer's forward speed, zero velocity (ZUPT) and
+//! zero angular rate (ZARU).
 //!
 //! Each predicts a quantity whose true value is zero; the filter's
 //! innovation is then minus the prediction. Jacobians in the error state
@@ -9,6 +10,7 @@
 //! ```text
 //! NHC    h = [e_y, e_z]ᵀ (Cᵀ v + ω × l)       (lateral and vertical velocity of the point l)
 //!        H_v = −[e_y, e_z]ᵀ Cᵀ,  H_ψ = [e_y, e_z]ᵀ Cᵀ [v×],  H_bg = [e_y, e_z]ᵀ [l×] D_g
+//! ODO    h = e_xᵀ (Cᵀ v + ω × l) − s            (s the odometer's speed; the same rows with e_x)
 //! ZUPT   h = v                                 H_v = −I
 //! ZARU   h = ω − Cᵀ ω_ie                       H_bg = −D_g,  H_ψ = −Cᵀ [ω_ie×]
 //! ```
@@ -44,6 +46,23 @@ pub struct NonHolonomic {
     /// 1σ of the lateral and vertical velocity (sideslip, suspension), m/s.
     pub sigma: Vector2<f64>,
 }
+
+/// An odometer: the vehicle point `lever` moves forward at `speed` (body
+/// x axis, m/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Odometer {
+    /// IMU → the wheel's contact point (or the rear axle's middle), body
+    /// axes, m.
+    pub lever: Vector3<f64>,
+    /// The raw body rate at the epoch (rad/s).
+    pub raw_rate: Vector3<f64>,
+    /// The odometer's speed, m/s.
+    pub speed: f64,
+    /// Its 1σ, m/s.
+    pub sigma: f64,
+}
+
+const X: nalgebra::Matrix1x3<f64> = nalgebra::Matrix1x3::new(1.0, 0.0, 0.0);
 
 /// Zero velocity over the Earth.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,6 +106,33 @@ macro_rules! impl_constraints {
                 if $d > idx::SA {
                     h.fixed_view_mut::<2, 3>(0, idx::SG)
                         .copy_from(&(YZ * lx * Matrix3::from_diagonal(&w.component_mul(&inv))));
+                }
+                Some(h)
+            }
+        }
+
+        impl Measurement<InsState, $d, 1> for Odometer {
+            fn predict(&self, x: &InsState) -> SVector<f64, 1> {
+                let (w, _) = rate(x, &self.raw_rate);
+                X * (x.nav.att.inverse() * x.nav.vel + w.cross(&self.lever))
+                    - SVector::<f64, 1>::new(self.speed)
+            }
+            fn noise(&self, _x: &InsState) -> nalgebra::Matrix1<f64> {
+                nalgebra::Matrix1::new(self.sigma * self.sigma)
+            }
+            fn jacobian(&self, x: &InsState) -> Option<SMatrix<f64, 1, $d>> {
+                let ct = x.nav.att.inverse().to_rotation_matrix().into_inner();
+                let (w, inv) = rate(x, &self.raw_rate);
+                let lx = self.lever.cross_matrix();
+                let mut h = SMatrix::<f64, 1, $d>::zeros();
+                h.fixed_view_mut::<1, 3>(0, idx::V).copy_from(&(-X * ct));
+                h.fixed_view_mut::<1, 3>(0, idx::PSI)
+                    .copy_from(&(X * ct * x.nav.vel.cross_matrix()));
+                h.fixed_view_mut::<1, 3>(0, idx::BG)
+                    .copy_from(&(X * lx * Matrix3::from_diagonal(&inv)));
+                if $d > idx::SA {
+                    h.fixed_view_mut::<1, 3>(0, idx::SG)
+                        .copy_from(&(X * lx * Matrix3::from_diagonal(&w.component_mul(&inv))));
                 }
                 Some(h)
             }

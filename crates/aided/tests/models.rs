@@ -314,7 +314,7 @@ fn check_jacobian<M: Measurement<InsState, 21, K>, const K: usize>(
 
 #[test]
 fn constraint_jacobians_match_finite_differences() {
-    use sins_aided::constraints::{NonHolonomic, ZeroRate, ZeroVelocity};
+    use sins_aided::constraints::{NonHolonomic, Odometer, ZeroRate, ZeroVelocity};
     let mut x = state();
     x.sg = Vector3::new(0.01, -0.02, 0.005);
     x.bg = Vector3::new(1e-3, -2e-3, 5e-4);
@@ -327,6 +327,16 @@ fn constraint_jacobians_match_finite_differences() {
         },
         &x,
         "NHC",
+    );
+    check_jacobian(
+        &Odometer {
+            lever: Vector3::new(-1.2, 0.1, 0.4),
+            raw_rate: raw,
+            speed: 12.0,
+            sigma: 0.05,
+        },
+        &x,
+        "odometer",
     );
     check_jacobian(&ZeroVelocity { sigma: 0.01 }, &x, "ZUPT");
     check_jacobian(

@@ -64,7 +64,12 @@ fn temp(name: &str) -> Dir {
 
 /// Simulates the drive into `dir` (truth.csv, imu.csv, gnss.csv).
 fn simulate_into(dir: &Path) {
-    let sc = Scenario::from_text(SIM, Path::new("sim.toml")).unwrap();
+    simulate_from(dir, SIM);
+}
+
+/// Simulates another scenario's files into `dir`.
+fn simulate_from(dir: &Path, base: &str) {
+    let sc = Scenario::from_text(base, Path::new("sim.toml")).unwrap();
     let files = simulate(&sc, sc.earth().unwrap(), 3, 0);
     std::fs::write(dir.join("truth.csv"), &files.truth).unwrap();
     std::fs::write(dir.join("imu.csv"), &files.imu).unwrap();
@@ -579,5 +584,115 @@ fn a_fine_alignment_runs_the_filter_with_zero_velocity_over_the_standing() {
         (2.25..3.75).contains(&f.nis.position_mean),
         "{}",
         f.nis.position_mean
+    );
+}
+
+#[test]
+fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
+    // SIM's files with an odo_mps column: the truth's forward speed (the
+    // IMU is at the vehicle point; the truth has a row per IMU sample) plus
+    // 5 cm/s of noise.
+    let dir = temp("odo");
+    // The filter's 15 states model every error of this IMU (no scale factors).
+    let base = SIM.replace(
+        "errors = \"all\"",
+        "errors = \"all\"\ngyro = { scale_factor_sigma_pct = 0.0 }\naccel = { scale_factor_sigma_pct = 0.0 }",
+    );
+    assert_ne!(base, SIM);
+    simulate_from(&dir.0, &base);
+    let imu = std::fs::read_to_string(dir.0.join("imu.csv")).unwrap();
+    let truth = std::fs::read_to_string(dir.0.join("truth.csv")).unwrap();
+    let th: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| th.iter().position(|h| *h == n).unwrap();
+    let (vn, ve, vd, r, p, y) = (
+        col("vn_mps"),
+        col("ve_mps"),
+        col("vd_mps"),
+        col("roll_deg"),
+        col("pitch_deg"),
+        col("yaw_deg"),
+    );
+    let mut rng = 12345u64;
+    let mut noise = || {
+        // A small LCG: uniform in [−√3, √3]·σ has σ = 0.05.
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * 3f64.sqrt() * 0.05
+    };
+    let mut out = String::new();
+    let mut tl = truth.lines().skip(1);
+    for (i, line) in imu.lines().enumerate() {
+        if i == 0 {
+            out.push_str(&format!("{line},odo_mps\n"));
+            continue;
+        }
+        let ti: f64 = line.split(',').next().unwrap().parse().unwrap();
+        let t = loop {
+            let t: Vec<f64> = tl
+                .next()
+                .unwrap()
+                .split(',')
+                .map(|v| v.parse().unwrap())
+                .collect();
+            if (t[0] - ti).abs() < 1e-9 {
+                break t;
+            }
+        };
+        let att = nalgebra::UnitQuaternion::from_euler_angles(
+            t[r].to_radians(),
+            t[p].to_radians(),
+            t[y].to_radians(),
+        );
+        let vb = att.inverse() * nalgebra::Vector3::new(t[vn], t[ve], t[vd]);
+        out.push_str(&format!("{line},{}\n", vb.x + noise()));
+    }
+    std::fs::write(dir.0.join("imu.csv"), out).unwrap();
+    let without = run(&dir.0, &aided_text_from(&base, "ekf", "")).unwrap();
+    let with = run(
+        &dir.0,
+        &aided_text_from(
+            &base,
+            "ekf",
+            "[constraints]\nodometer = true\nodometer_sigma_mps = 0.05\n",
+        ),
+    )
+    .unwrap();
+    let (a, b) = (
+        without.summary.scores.as_ref().unwrap(),
+        with.summary.scores.as_ref().unwrap(),
+    );
+    let c = &with.summary.counts;
+    eprintln!(
+        "odometer: {} used, {} rejected; outage-end median {:.3} → {:.3} m, worst {:.3} → {:.3} m, \
+         inside 3σ {:.3}",
+        c.odometer_used,
+        c.odometer_rejected,
+        a.end_h_median_m,
+        b.end_h_median_m,
+        a.end_h_max_m,
+        b.end_h_max_m,
+        b.inside_3sigma
+    );
+    assert!(c.odometer_used > 1000 && c.odometer_rejected < 10, "{c:?}");
+    assert_eq!(without.summary.counts.odometer_used, 0);
+    // The along-track error of the outages shrinks; the second outage
+    // (accelerating, then pitching up) ends worse than without and less
+    // consistent (an open question, in the project's notes): hence the
+    // median, and a looser consistency bound than the other tests'.
+    assert!(b.end_h_median_m < 0.7 * a.end_h_median_m);
+    assert!(b.inside_3sigma > 0.8, "{}", b.inside_3sigma);
+    // On without the column: a warning, no update.
+    let plain = temp("odo-none");
+    simulate_into(&plain.0);
+    let r = run(
+        &plain.0,
+        &aided_text("ekf", "[constraints]\nodometer = true\n"),
+    )
+    .unwrap();
+    assert!(
+        r.warnings.iter().any(|w| w.contains("no odo_mps column")),
+        "{:?}",
+        r.warnings
     );
 }

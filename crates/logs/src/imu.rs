@@ -47,6 +47,10 @@ impl ImuFormat {
     }
 }
 
+/// The optional column of the project's IMU CSV (rates or increments) with
+/// an odometer's forward speed at the sample, m/s.
+pub const ODOMETER_COLUMN: &str = "odo_mps";
+
 /// One IMU sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImuRecord {
@@ -56,6 +60,9 @@ pub struct ImuRecord {
     pub accel: Vector3<f64>,
     /// Gyros: rate (rad/s) or angle increment (rad).
     pub gyro: Vector3<f64>,
+    /// An odometer's forward speed at the sample, m/s (the optional
+    /// [`ODOMETER_COLUMN`]).
+    pub odo: Option<f64>,
 }
 
 /// A streaming IMU reader: one [`ImuRecord`] per data line.
@@ -64,6 +71,8 @@ pub struct ImuReader<R> {
     format: ImuFormat,
     /// Column indices of t, accel xyz, gyro xyz (CSV), and the header names.
     cols: [usize; 7],
+    /// The odometer column, if any.
+    odo: Option<usize>,
     names: Vec<String>,
     pending: Option<(usize, String)>,
     last_t: Increasing,
@@ -119,10 +128,12 @@ impl<R: BufRead> ImuReader<R> {
                     cols[0], cols[4], cols[5], cols[6], cols[1], cols[2], cols[3],
                 ],
             };
+            let odo = names.iter().position(|n| n == ODOMETER_COLUMN);
             return Ok(Self {
                 lines,
                 format: ImuFormat::Csv(kind),
                 cols,
+                odo,
                 names,
                 pending: None,
                 last_t: Increasing::default(),
@@ -146,6 +157,7 @@ impl<R: BufRead> ImuReader<R> {
                 lines,
                 format: ImuFormat::KfGins,
                 cols: [0, 4, 5, 6, 1, 2, 3],
+                odo: None,
                 names,
                 pending: Some((n, text)),
                 last_t: Increasing::default(),
@@ -188,6 +200,7 @@ impl<R: BufRead> ImuReader<R> {
             t: v[c[0]],
             accel: Vector3::new(v[c[1]], v[c[2]], v[c[3]]),
             gyro: Vector3::new(v[c[4]], v[c[5]], v[c[6]]),
+            odo: self.odo.map(|k| v[k]),
         };
         self.last_t.check(r.t, n, "time stamp", path)?;
         Ok(r)

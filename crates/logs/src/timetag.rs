@@ -273,6 +273,7 @@ impl Iterator for TimetagReader {
                 t,
                 accel: Vector3::new(v[0], v[1], v[2]) * G0,
                 gyro: Vector3::new(v[3], v[4], v[5]).map(f64::to_radians),
+                odo: None,
             }));
         }
     }

@@ -117,6 +117,11 @@ pub struct Constraints {
     /// The zero-velocity updates of a fine alignment (`aided.fine_align_s`),
     /// on or off: (updates per second, 1σ m/s).
     pub fine_zupt: (f64, f64),
+    /// Odometer updates, if on: (updates per second, 1σ m/s).
+    pub odometer: Option<(f64, f64)>,
+    /// IMU → the odometer's point, body axes, m (`nhc_lever_m`: the NHC's
+    /// point).
+    pub odometer_lever: Vector3<f64>,
 }
 
 /// The stationarity detector's settings (SI).

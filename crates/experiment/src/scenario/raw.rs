@@ -337,6 +337,12 @@ pub struct ConstraintSpec {
     /// Not still while the last visible GNSS epoch (within the window)
     /// reports a faster speed, m/s.
     pub still_gnss_speed_mps: f64,
+    /// Odometer updates from the IMU log's `odo_mps` column.
+    pub odometer: bool,
+    /// Their updates per second.
+    pub odometer_rate_hz: f64,
+    /// Their 1σ, m/s.
+    pub odometer_sigma_mps: f64,
 }
 
 /// Rows of a raw IMU CSV that repeat the previous one.

@@ -936,6 +936,18 @@ fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints {
         ("constraints.still_gyro_rms_dps", c.still_gyro_rms_dps),
         ("constraints.still_gnss_speed_mps", c.still_gnss_speed_mps),
     ];
+    let odo_ok = p.finite("constraints.odometer_rate_hz", &[c.odometer_rate_hz])
+        & p.finite("constraints.odometer_sigma_mps", &[c.odometer_sigma_mps]);
+    if odo_ok && c.odometer {
+        for (k, v) in [
+            ("constraints.odometer_rate_hz", c.odometer_rate_hz),
+            ("constraints.odometer_sigma_mps", c.odometer_sigma_mps),
+        ] {
+            if v <= 0.0 {
+                p.push(k, format!("must be > 0, got {v}"));
+            }
+        }
+    }
     let mut still_ok = p.finite("constraints.zaru_sigma_dps", &[c.zaru_sigma_dps]);
     for (k, v) in still_keys {
         still_ok &= p.finite(k, &[v]);
@@ -968,6 +980,10 @@ fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints {
     Constraints {
         zupt: c.zupt.then_some((c.zupt_rate_hz, c.zupt_sigma_mps)),
         fine_zupt: (c.zupt_rate_hz, c.zupt_sigma_mps),
+        odometer: c
+            .odometer
+            .then_some((c.odometer_rate_hz, c.odometer_sigma_mps)),
+        odometer_lever: Vector3::from(c.nhc_lever_m),
         zaru: c.zaru.then(|| c.zaru_sigma_dps.to_radians()),
         still: Still {
             window_s: c.still_window_s,

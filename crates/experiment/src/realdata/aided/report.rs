@@ -153,6 +153,11 @@ pub struct CountSummary {
     pub fine_zupt_used: u64,
     /// … rejected.
     pub fine_zupt_rejected: u64,
+    /// Odometer updates applied (`constraints.odometer` and an `odo_mps`
+    /// column in the IMU log).
+    pub odometer_used: u64,
+    /// … rejected by the gate (1 dof).
+    pub odometer_rejected: u64,
 }
 
 /// What the stationarity detector found (with ZUPT or ZARU on).

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use nalgebra::{Matrix2, Vector3};
-use sins_aided::constraints::{NonHolonomic, ZeroRate, ZeroVelocity};
+use sins_aided::constraints::{NonHolonomic, Odometer, ZeroRate, ZeroVelocity};
 use sins_aided::detect::StillDetector;
 use sins_aided::init::reset_heading;
 use sins_aided::navigator::antenna_of;
@@ -135,6 +135,9 @@ struct Runner<'a, F, const D: usize> {
     /// Fine alignment: zero-velocity updates until this time.
     fine_until: f64,
     fine: (u64, u64),
+    /// Odometer updates (applied, rejected) and their gate (1 dof).
+    odo: (u64, u64),
+    gate1: f64,
 }
 
 fn fail(e: &FilterError, t: f64) -> LogRunError {
@@ -151,6 +154,7 @@ where
     NonHolonomic: Measurement<InsState, D, 2>,
     ZeroVelocity: Measurement<InsState, D, 3>,
     ZeroRate: Measurement<InsState, D, 3>,
+    Odometer: Measurement<InsState, D, 1>,
 {
     /// Epoch `k` with the filter at its time; `first`: the start epoch.
     fn epoch(&mut self, k: usize, first: bool) -> Result<bool, LogRunError> {
@@ -291,7 +295,12 @@ where
 
     /// One IMU interval ending at `t_k`: split at the GNSS epochs inside
     /// it, then the constraints and (`--rate imu`) the row.
-    fn interval(&mut self, mut inc: Increment, t_k: f64) -> Result<(), LogRunError> {
+    fn interval(
+        &mut self,
+        mut inc: Increment,
+        t_k: f64,
+        odo: Option<f64>,
+    ) -> Result<(), LogRunError> {
         self.samples += 1;
         let whole = inc;
         let mut t_now = t_k - inc.dt;
@@ -312,6 +321,9 @@ where
         // The whole interval (not the part after a split at an epoch), so that
         // the rates and the yaw rate see all of it.
         self.constraints(&whole, t_k)?;
+        if let Some(speed) = odo {
+            self.odometer(&whole, t_k, speed)?;
+        }
         // After the epochs inside the interval, so that their speed vetoes.
         let still = self.detect(&whole, t_k);
         if t_k <= self.fine_until {
@@ -421,11 +433,42 @@ where
         Ok(())
     }
 
+    /// The odometer's forward speed at its rate.
+    fn odometer(&mut self, inc: &Increment, t_k: f64, speed: f64) -> Result<(), LogRunError> {
+        let Some((rate, sigma)) = self.earth.constraints.odometer else {
+            return Ok(());
+        };
+        if !self.yaw_known {
+            // With the heading unknown, a speed along the body axis is a
+            // heading measurement the linearisation cannot take.
+            return Ok(());
+        }
+        if (t_k * rate).floor() <= ((t_k - inc.dt) * rate).floor() {
+            return Ok(());
+        }
+        let m = Odometer {
+            lever: self.earth.constraints.odometer_lever,
+            raw_rate: self.nav.last_rate(),
+            speed,
+            sigma,
+        };
+        let u = self
+            .nav
+            .constrain(&m, self.gate1)
+            .map_err(|e| fail(&e, t_k))?;
+        count(&mut self.odo, &u);
+        Ok(())
+    }
+
     /// NHC at its rate, not while turning.
     fn constraints(&mut self, inc: &Increment, t_k: f64) -> Result<(), LogRunError> {
         let Some(c) = &self.earth.constraints.nhc else {
             return Ok(());
         };
+        if !self.yaw_known {
+            // As for the odometer: not before the heading is known.
+            return Ok(());
+        }
         self.nhc.yaw.0 += inc.dtheta.z;
         self.nhc.yaw.1 += inc.dt;
         if (t_k * c.rate_hz).floor() <= ((t_k - inc.dt) * c.rate_hz).floor() {
@@ -591,6 +634,7 @@ where
     NonHolonomic: Measurement<InsState, D, 2>,
     ZeroVelocity: Measurement<InsState, D, 3>,
     ZeroRate: Measurement<InsState, D, 3>,
+    Odometer: Measurement<InsState, D, 1>,
 {
     let wall = Instant::now();
     let mut warnings = Vec::new();
@@ -603,7 +647,7 @@ where
     let mut sampler = Sampler::new(inp.imu, earth);
     let dt = sampler.dt();
     let pre = start::read_to_start(&mut sampler, imu_first.max(0.0), t_start)?;
-    let Some((first_inc, first_t)) = pre.carry else {
+    let Some((first_inc, first_t, first_odo)) = pre.carry else {
         return Err(input(format!(
             "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s GPS: \
              if it does not overlap the GNSS log ({:.3} … {:.3} s GPS) in time, check \
@@ -676,13 +720,15 @@ where
         marks: Marks::default(),
         still: still_state(earth, af, dt),
         fine: (0, 0),
+        odo: (0, 0),
+        gate1: chi2_quantile_exact(earth.aiding.gate_probability, 1.0),
     };
     r.epoch(start_idx, true)?;
-    r.interval(first_inc, first_t)?;
+    r.interval(first_inc, first_t, first_odo)?;
     while r.next < r.epochs.len() {
         let Some(next) = sampler.next() else { break };
-        let (_, t, inc) = next?;
-        r.interval(inc, t)?;
+        let (_, t, inc, odo) = next?;
+        r.interval(inc, t, odo)?;
     }
     if r.next < r.epochs.len() {
         warnings.push(format!(
@@ -695,6 +741,14 @@ where
             "{} gap(s) longer than two sample intervals ({dt} s) in the IMU log, {:.3} s in all; \
              the filter predicted across them",
             sampler.gaps.0, sampler.gaps.1
+        ));
+    }
+    if earth.constraints.odometer.is_some() && r.odo == (0, 0) {
+        warnings.push(format!(
+            "constraints.odometer is on but the IMU log ({}) has no {} column: no odometer update \
+             was made",
+            inputs::imu_name(earth),
+            sins_logs::imu::ODOMETER_COLUMN
         ));
     }
     if !r.yaw_known {
@@ -767,6 +821,8 @@ where
             zaru_rejected: still.as_ref().map_or(0, |s| s.zaru.1),
             fine_zupt_used: r.fine.0,
             fine_zupt_rejected: r.fine.1,
+            odometer_used: r.odo.0,
+            odometer_rejected: r.odo.1,
         },
         still: still.map(|s| StillSummary {
             still_s: s.still_s,

@@ -121,6 +121,10 @@ pub(super) fn choose(
     ))
 }
 
+/// A sample's interval `(t_start, t_end)`, body-axis increments and
+/// odometer speed (m/s), if the log has one.
+pub(super) type Sample = (f64, f64, Increment, Option<f64>);
+
 /// The IMU log as body-axis increments, with the gaps counted.
 pub(super) struct Sampler {
     pub(super) stream: ImuStream,
@@ -168,9 +172,9 @@ impl Sampler {
         }
     }
 
-    /// The next sample's interval `(t_start, t_end)` and increments;
-    /// samples that do not advance the time are skipped.
-    pub(super) fn next(&mut self) -> Option<Result<(f64, f64, Increment), LogRunError>> {
+    /// The next sample's interval `(t_start, t_end)`, increments and
+    /// odometer speed; samples that do not advance the time are skipped.
+    pub(super) fn next(&mut self) -> Option<Result<Sample, LogRunError>> {
         loop {
             let r = match self.stream.next()? {
                 Ok(r) => r,
@@ -185,7 +189,7 @@ impl Sampler {
                 self.gaps.0 += 1;
                 self.gaps.1 += r.t - ts;
             }
-            return Some(Ok((ts, r.t, self.body(&r, r.t - ts))));
+            return Some(Ok((ts, r.t, self.body(&r, r.t - ts), r.odo)));
         }
     }
 }
@@ -197,7 +201,7 @@ pub(super) struct ToStart {
     pub(super) sum_f: Vector3<f64>,
     pub(super) sum_w: Vector3<f64>,
     pub(super) n: u64,
-    pub(super) carry: Option<(Increment, f64)>,
+    pub(super) carry: Option<(Increment, f64, Option<f64>)>,
 }
 
 /// Reads the IMU up to `t_start`, summing from `from` on.
@@ -213,7 +217,7 @@ pub(super) fn read_to_start(
         carry: None,
     };
     while let Some(next) = s.next() {
-        let (ts, t, inc) = next?;
+        let (ts, t, inc, odo) = next?;
         if t <= t_start {
             if ts >= from - s.dt() {
                 r.sum_f += inc.dv / inc.dt;
@@ -227,7 +231,7 @@ pub(super) fn read_to_start(
         } else {
             inc
         };
-        r.carry = Some((part, t));
+        r.carry = Some((part, t, odo));
         break;
     }
     Ok(r)
