@@ -36,10 +36,12 @@ pub fn check(root: &Path) -> Result<()> {
     }
 }
 
-const TIMING_KEYS: [&str; 8] = [
+const TIMING_KEYS: [&str; 10] = [
     "wall_s",
     "implementation",
     "run_time_s",
+    "smoothed_run_time_s",
+    "backward_s",
     "ns_per_step",
     "total_wall_s",
     "threads",
