@@ -1,6 +1,7 @@
 //! The end of an update shared by the UKF and the EKF (gain, correction,
-//! the post-update hook) and the weighted mean of sigma points on a
-//! manifold.
+//! the post-update hook), the weighted mean of sigma points on a
+//! manifold, and the sigma-point filters' statistically linearised
+//! transition.
 
 use nalgebra::{Cholesky, SMatrix, SVector};
 
@@ -83,6 +84,28 @@ pub(crate) fn finish_state<X: Manifold<D>, const D: usize>(
             what: "updated state",
         })
     }
+}
+
+/// `Φ = Cᵀ P⁻¹` of a propagated sigma set, `C = Σ W_c,i dᵢ local(x⁻, χ'ᵢ)ᵀ`
+/// (`dᵢ` the offsets the points were drawn with, `χ'ᵢ` the propagated
+/// points, `x⁻` their mean), from the lower Cholesky factor `L` of `P`.
+pub(crate) fn linearized_transition<X: Manifold<D>, const D: usize>(
+    l: &Cov<D>,
+    offsets: &[SVector<f64, D>],
+    points: &[X],
+    weights: &[f64],
+    xm: &X,
+    step: u64,
+) -> Result<Cov<D>, FilterError> {
+    let mut c = Cov::<D>::zeros();
+    for ((pt, d), w) in points.iter().zip(offsets).zip(weights) {
+        c += (d * xm.local(pt).transpose()) * *w;
+    }
+    crate::dense::transition_from_cross(l, &c).ok_or(FilterError::NonFinite {
+        stage: Stage::Predict,
+        step,
+        what: "statistically linearised transition",
+    })
 }
 
 /// The weighted mean of sigma points about the first one:

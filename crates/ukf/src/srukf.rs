@@ -2,8 +2,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::correction::{finish_state, sigma_mean};
-use crate::dense::{check_finite, cholesky, factor, transition_from_cross};
+use crate::correction::{finish_state, linearized_transition, sigma_mean};
+use crate::dense::{check_finite, cholesky, factor};
 use crate::error::{FilterError, Stage};
 use crate::linalg::{rank_one, sqrt_psd, tria};
 use crate::manifold::Manifold;
@@ -250,22 +250,19 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
             });
         }
         let phi = if linearize {
-            let mut c = Cov::<D>::zeros();
-            for ((pt, d), w) in self
-                .points
-                .iter()
-                .zip(&self.offsets)
-                .zip(self.set.cov_weights())
-            {
-                c += (d * xm.local(pt).transpose()) * *w;
-            }
-            let bad = FilterError::NonFinite {
+            let l = cholesky(&(self.s * self.s.transpose())).ok_or(FilterError::NonFinite {
                 stage,
                 step,
                 what: "statistically linearised transition",
-            };
-            let l = cholesky(&(self.s * self.s.transpose())).ok_or(bad.clone())?;
-            Some(transition_from_cross(&l, &c).ok_or(bad)?)
+            })?;
+            Some(linearized_transition(
+                &l,
+                &self.offsets,
+                &self.points,
+                self.set.cov_weights(),
+                &xm,
+                step,
+            )?)
         } else {
             None
         };

@@ -2,8 +2,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::correction::{correct, sigma_mean};
-use crate::dense::{check_finite, factor, mirror_lower, syr_lower, transition_from_cross};
+use crate::correction::{correct, linearized_transition, sigma_mean};
+use crate::dense::{check_finite, factor, mirror_lower, syr_lower};
 use crate::error::{FilterError, Stage};
 use crate::manifold::Manifold;
 use crate::model::{Measurement, Process};
@@ -242,21 +242,14 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
             });
         }
         let phi = if linearize {
-            let mut c = Cov::<D>::zeros();
-            for ((pt, d), w) in self
-                .points
-                .iter()
-                .zip(&self.offsets)
-                .zip(self.set.cov_weights())
-            {
-                c += (d * xm.local(pt).transpose()) * *w;
-            }
-            let phi = transition_from_cross(&l, &c).ok_or(FilterError::NonFinite {
-                stage,
+            Some(linearized_transition(
+                &l,
+                &self.offsets,
+                &self.points,
+                self.set.cov_weights(),
+                &xm,
                 step,
-                what: "statistically linearised transition",
-            })?;
-            Some(phi)
+            )?)
         } else {
             None
         };
