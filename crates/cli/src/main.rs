@@ -556,6 +556,15 @@ fn main() -> ExitCode {
                     eprintln!("warning: {w}");
                 }
                 print!("{}", sc.spec().to_toml());
+                eprintln!(
+                    "{}: {} steps per realisation × {} realisations = {:.3e} realisation-steps \
+                     (limits.max_work = {:.3e})",
+                    sc.name(),
+                    sc.steps(),
+                    sc.runs(),
+                    sc.work(),
+                    sc.spec().limits.max_work
+                );
                 ExitCode::SUCCESS
             }
             Err(e) => {
@@ -581,6 +590,12 @@ fn main() -> ExitCode {
             };
             for w in sc.warnings() {
                 eprintln!("warning: {w}");
+            }
+            if let Some(r) = runs
+                && let Err(msg) = sc.check_runs(r)
+            {
+                eprintln!("error: --runs {r}: {msg}");
+                return ExitCode::from(2);
             }
             let opts = RunOptions {
                 runs,

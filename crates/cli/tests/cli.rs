@@ -695,3 +695,90 @@ fn navigate_smooth_writes_the_forward_solution_beside_the_smoothed_one() {
         j["forward_scores"]["max_h_m"].as_f64().unwrap() > j["scores"]["max_h_m"].as_f64().unwrap()
     );
 }
+
+#[test]
+fn job_size_is_bounded_by_the_limits_and_check_says_the_work() {
+    let d = tmp("limits");
+    for (text, want) in [
+        (
+            "name = \"x\"\ndt_s = 1e-300\nduration_s = 1.0\n",
+            "1e-300 s is 1.000e300 steps",
+        ),
+        ("name = \"x\"\nduration_s = 1e9\n", "limits.max_steps"),
+        (
+            "name = \"x\"\nduration_s = 60.0\nruns = 100000000\n",
+            "above limits.max_runs",
+        ),
+        (
+            "name = \"x\"\nduration_s = 1e6\nruns = 10000\n",
+            "above limits.max_work",
+        ),
+    ] {
+        let sc = write(&d, "s.toml", text);
+        let o = d.join("o");
+        let check = vec!["check", sc.to_str().unwrap()];
+        let run = vec!["run", sc.to_str().unwrap(), "--out", o.to_str().unwrap()];
+        for args in [check, run] {
+            let out = sins().args(&args).output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{}: {err}", args[0]);
+            assert!(err.contains(want), "{}: {want}: {err}", args[0]);
+        }
+    }
+    assert!(!d.join("o").exists());
+    // --runs: 0, and above the limit, refused before anything runs.
+    let sc = write(&d, "ok.toml", "name = \"x\"\nduration_s = 1.0\nruns = 2\n");
+    for (r, want) in [
+        ("0", "must be ≥ 1"),
+        ("18446744073709551615", "limits.max_runs"),
+    ] {
+        let out = sins()
+            .args([
+                "run",
+                sc.to_str().unwrap(),
+                "--runs",
+                r,
+                "--out",
+                d.join("o").to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("--runs {r}")) && err.contains(want),
+            "{err}"
+        );
+    }
+    // A limit raised explicitly admits the job; check states its size.
+    let sc = write(
+        &d,
+        "big.toml",
+        "name = \"x\"\nduration_s = 1.0\nruns = 2\n[limits]\nmax_runs = 1e12\n",
+    );
+    let out = sins()
+        .args(["check", sc.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("100 steps per realisation × 2 realisations = 2.000e2 realisation-steps"),
+        "{err}"
+    );
+    // A trajectory segment far longer than the run does not hang check.
+    let sc = write(
+        &d,
+        "long.toml",
+        "name = \"x\"\nduration_s = 60.0\n[trajectory]\nsegments = [{ kind = \"constant\", duration_s = 1e12, accel_mps2 = [1.0, 0.0, 0.0], rate_dps = [0.0, 0.0, 1.0] }]\n",
+    );
+    let out = sins()
+        .args(["check", sc.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -343,6 +343,18 @@ impl Scenario {
         self.spec.runs
     }
 
+    /// Whether `runs` realisations of this scenario fit its `[limits]`
+    /// (a `--runs` override); the message names the limit to raise.
+    pub fn check_runs(&self, runs: u64) -> Result<(), String> {
+        validate::job_size(self.steps as f64, runs, &self.spec.limits)
+    }
+
+    /// The job's size: steps per realisation times realisations.
+    #[must_use]
+    pub fn work(&self) -> f64 {
+        self.steps as f64 * self.spec.runs as f64
+    }
+
     /// Scenario seed.
     #[must_use]
     pub fn seed(&self) -> u64 {

@@ -109,6 +109,21 @@ pub struct ScenarioSpec {
     pub aided: AidedSpec,
     /// Motion constraints of the aided filters.
     pub constraints: ConstraintSpec,
+    /// How large a job may be.
+    pub limits: LimitsSpec,
+}
+
+/// `[limits]`: the largest job `check` and `run` accept; raise them here,
+/// explicitly, for a larger one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSpec {
+    /// Steps per realisation (`duration_s / dt_s`).
+    pub max_steps: f64,
+    /// Realisations.
+    pub max_runs: f64,
+    /// Steps × realisations.
+    pub max_work: f64,
 }
 
 /// Which world the scenario lives in.

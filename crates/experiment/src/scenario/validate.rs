@@ -20,7 +20,7 @@ use sins_strapdown::trajectory::earth::{MotionStart, Oscillation, Profile, Profi
 
 use super::raw::{
     Choice, EarthModelName, ErrorsName, FilterSpec, ImplementationName, ImuOutputName,
-    InitialErrorName, IntegratorName, KindName, RepeatsName, ScenarioSpec, SegmentSpec,
+    InitialErrorName, IntegratorName, KindName, LimitsSpec, RepeatsName, ScenarioSpec, SegmentSpec,
     SensorStartName, SigmaSpec, StartName, TruthName, VerticalName,
 };
 use super::{
@@ -57,6 +57,40 @@ impl Problems {
     }
 }
 
+/// A number as written by hand (`0.01`, `60`), or in exponent form when
+/// that would be long (`1e-300`).
+fn short(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e7).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Whether `runs` realisations of `steps` steps fit the limits; the
+/// message names the limit.
+pub(super) fn job_size(steps: f64, runs: u64, l: &LimitsSpec) -> Result<(), String> {
+    let r = runs as f64;
+    if runs == 0 {
+        return Err("must be ≥ 1".into());
+    }
+    if r > l.max_runs {
+        return Err(format!(
+            "{runs} realisations is above limits.max_runs = {:.3e} (raise it to run this)",
+            l.max_runs
+        ));
+    }
+    if steps * r > l.max_work {
+        return Err(format!(
+            "{runs} realisations of {steps:.3e} steps is {:.3e} realisation-steps, above \
+             limits.max_work = {:.3e} (raise it to run this)",
+            steps * r,
+            l.max_work
+        ));
+    }
+    Ok(())
+}
+
 /// `dt`, the number of steps and the decimation.
 pub(super) fn timing(spec: &ScenarioSpec, p: &mut Problems) -> (f64, u64) {
     let dt = spec.dt_s;
@@ -76,12 +110,35 @@ pub(super) fn timing(spec: &ScenarioSpec, p: &mut Problems) -> (f64, u64) {
     if spec.output.decimation == 0 {
         p.push("output.decimation", "must be ≥ 1");
     }
-    let steps = if dt > 0.0 && dt.is_finite() && duration.is_finite() {
-        (duration / dt + 1e-9).floor() as u64
+    let l = &spec.limits;
+    let limits_ok = p.finite("limits.max_steps", &[l.max_steps])
+        & p.finite("limits.max_runs", &[l.max_runs])
+        & p.finite("limits.max_work", &[l.max_work]);
+    let mut steps = if dt > 0.0 && dt.is_finite() && duration.is_finite() {
+        duration / dt + 1e-9
     } else {
-        0
+        0.0
     };
-    (dt, steps)
+    if limits_ok {
+        if steps.floor() > l.max_steps {
+            p.push(
+                "duration_s",
+                format!(
+                    "{} s at dt_s = {} s is {:.3e} steps per realisation, above \
+                     limits.max_steps = {:.3e} (raise it to run this)",
+                    short(duration),
+                    short(dt),
+                    steps.floor(),
+                    l.max_steps
+                ),
+            );
+            steps = 0.0;
+        }
+        if let Err(msg) = job_size(steps.floor(), spec.runs, l) {
+            p.push("runs", msg);
+        }
+    }
+    (dt, steps.floor() as u64)
 }
 
 fn segment(i: usize, s: &SegmentSpec, p: &mut Problems) -> Segment {
@@ -473,7 +530,7 @@ pub(super) fn range_warnings(
     dt: f64,
 ) -> Vec<String> {
     let mut warnings = Vec::new();
-    let (pf, pw) = tr.peak_signals(dt.max(spec.duration_s / 2000.0));
+    let (pf, pw) = tr.peak_signals_until(dt.max(spec.duration_s / 2000.0), spec.duration_s);
     for (name, peak, range, unit, scale) in [
         ("accelerometer", pf, full.accel().range(), "m/s²", 1.0),
         (

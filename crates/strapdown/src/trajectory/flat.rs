@@ -291,7 +291,14 @@ impl Trajectory {
     /// specific force and body rate — to compare with a sensor's range.
     #[must_use]
     pub fn peak_signals(&self, dt: f64) -> (f64, f64) {
-        let n = (self.duration / dt + BOUNDARY_TOLERANCE_S).floor() as usize;
+        self.peak_signals_until(dt, self.duration)
+    }
+
+    /// [`peak_signals`](Self::peak_signals) over `[0, min(t_end, duration)]`
+    /// only (a scenario that runs for less than its trajectory lasts).
+    #[must_use]
+    pub fn peak_signals_until(&self, dt: f64, t_end: f64) -> (f64, f64) {
+        let n = (self.duration.min(t_end) / dt + BOUNDARY_TOLERANCE_S).floor() as usize;
         (0..=n).fold((0.0f64, 0.0f64), |(pf, pw), k| {
             let s = self.sample(k as f64 * dt);
             (pf.max(s.f.amax()), pw.max(s.w.amax()))
