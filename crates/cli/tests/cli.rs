@@ -782,3 +782,27 @@ fn job_size_is_bounded_by_the_limits_and_check_says_the_work() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn a_non_finite_number_is_refused_wherever_it_is() {
+    let d = tmp("nan");
+    for (text, key) in [
+        (
+            "name = \"x\"\nduration_s = 1.0\n[filter]\nkind = \"none\"\n[filter.initial_sigma]\nposition_m = nan\n",
+            "filter.initial_sigma.position_m: NaN is not finite",
+        ),
+        (
+            "name = \"x\"\nduration_s = 1.0\n[gnss]\nsigma_velocity_mps = inf\n",
+            "gnss.sigma_velocity_mps: inf is not finite",
+        ),
+    ] {
+        let sc = write(&d, "s.toml", text);
+        let out = sins()
+            .args(["check", sc.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(key), "{key}: {err}");
+    }
+}

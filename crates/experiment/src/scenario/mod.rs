@@ -293,6 +293,7 @@ impl Scenario {
         {
             warnings.extend(validate::range_warnings(&spec, tr, full, terms, dt));
         }
+        validate::non_finite(&spec, &mut p);
         match (p.0.is_empty(), trajectory, sensor) {
             (true, Some(trajectory), Some(sensor)) => Ok(Self {
                 spec,

@@ -57,6 +57,46 @@ impl Problems {
     }
 }
 
+/// Every number of the resolved scenario that is not finite (`nan`,
+/// `inf` in TOML), wherever it is — in keys the run uses or not — as a
+/// problem at its dotted key, unless that key already has one.
+pub(super) fn non_finite(spec: &ScenarioSpec, p: &mut Problems) {
+    fn walk(v: &toml::Value, key: &str, out: &mut Vec<(String, f64)>) {
+        match v {
+            toml::Value::Float(x) if !x.is_finite() => out.push((key.to_owned(), *x)),
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let sub = if key.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{key}.{k}")
+                    };
+                    walk(v, &sub, out);
+                }
+            }
+            toml::Value::Array(a) => {
+                for (i, v) in a.iter().enumerate() {
+                    walk(v, &format!("{key}[{i}]"), out);
+                }
+            }
+            _ => {}
+        }
+    }
+    let Ok(v) = toml::Value::try_from(spec) else {
+        return;
+    };
+    let mut bad = Vec::new();
+    walk(&v, "", &mut bad);
+    for (key, x) in bad {
+        let reported =
+            p.0.iter()
+                .any(|q| key.starts_with(&q.key) || q.key.starts_with(&key));
+        if !reported {
+            p.push(&key, format!("{x} is not finite"));
+        }
+    }
+}
+
 /// A number as written by hand (`0.01`, `60`), or in exponent form when
 /// that would be long (`1e-300`).
 fn short(v: f64) -> String {
