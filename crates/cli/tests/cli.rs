@@ -806,3 +806,100 @@ fn a_non_finite_number_is_refused_wherever_it_is() {
         assert!(err.contains(key), "{key}: {err}");
     }
 }
+
+/// Writes `rows` (with `head`) as a CSV.
+fn write_csv(p: &Path, head: &[String], rows: &[Vec<f64>]) {
+    let mut s = head.join(",");
+    s.push('\n');
+    for r in rows {
+        s.push_str(&r.iter().map(f64::to_string).collect::<Vec<_>>().join(","));
+        s.push('\n');
+    }
+    std::fs::write(p, s).unwrap();
+}
+
+#[test]
+fn paper_navigate_refuses_bad_truths_and_takes_unix_epoch_stamps() {
+    let d = tmp("navbad");
+    let sc = write(
+        &d,
+        "s.toml",
+        "duration_s = 2.0\ndt_s = 0.01\n[sensor]\npreset = \"ideal\"\n[filter]\nkind = \"none\"\n",
+    );
+    let o = d.join("o");
+    let s = sins()
+        .args([
+            "simulate",
+            sc.to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    let (th, truth) = read_csv(&o.join("truth.csv"));
+    let (ih, imu) = read_csv(&o.join("imu.csv"));
+    let navigate = |imu_rows: &[Vec<f64>], truth_rows: &[Vec<f64>]| {
+        let (ip, tp) = (d.join("i.csv"), d.join("t.csv"));
+        write_csv(&ip, &ih, imu_rows);
+        write_csv(&tp, &th, truth_rows);
+        let out = sins()
+            .args([
+                "navigate",
+                sc.to_str().unwrap(),
+                "--imu",
+                ip.to_str().unwrap(),
+                "--truth",
+                tp.to_str().unwrap(),
+                "--out",
+                d.join("n").to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    // A zero quaternion in the truth.
+    let mut bad = truth.clone();
+    bad[3][7..11].fill(0.0);
+    let (code, err) = navigate(&imu, &bad);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("line 5") && err.contains("norm 0"), "{err}");
+    // A truth that starts after the IMU log.
+    let late: Vec<Vec<f64>> = truth
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            r[0] += 1000.0;
+            r
+        })
+        .collect();
+    let (code, err) = navigate(&imu, &late);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("no IMU sample after"), "{err}");
+    // A huge stamp: the interval is not finite.
+    let mut huge = imu.clone();
+    let n = huge.len();
+    huge[n - 1][0] = 1.7e308;
+    huge[0][0] = -1.7e308;
+    let (code, err) = navigate(&huge, &truth);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("no finite, increasing sample interval"),
+        "{err}"
+    );
+    // Unix-epoch stamps (a valid log): accepted, the same solution.
+    let shift = |rows: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        rows.iter()
+            .map(|r| {
+                let mut r = r.clone();
+                r[0] += 1.7e9;
+                r
+            })
+            .collect()
+    };
+    let (code, err) = navigate(&shift(&imu), &shift(&truth));
+    assert_eq!(code, Some(0), "{err}");
+}

@@ -153,16 +153,34 @@ impl Table {
                 "at least two rows are needed to know the sample interval".into(),
             ));
         }
-        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
         for (k, w) in t.windows(2).enumerate() {
             let d = w[1] - w[0];
-            if d <= 0.0 {
+            if d.is_nan() || d <= 0.0 {
                 return Err(err(
                     k + 3,
                     format!("time {} does not increase (previous {})", w[1], w[0]),
                 ));
             }
-            if ((d - dt) / dt).abs() > 1e-9 {
+        }
+        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(err(
+                2,
+                format!(
+                    "the time stamps run from {} to {}: no finite, increasing sample interval",
+                    t[0],
+                    t[t.len() - 1]
+                ),
+            ));
+        }
+        // The stamps carry their own rounding: a Unix-epoch time of 1.7e9 s
+        // is stored to 2.4e-7 s. Intervals are compared to that resolution
+        // (relative to the first stamp), or to 1e-9 of the interval.
+        let resolution = 4.0 * f64::EPSILON * t[0].abs().max(t[t.len() - 1].abs());
+        let tol = (1e-9 * dt).max(resolution);
+        for (k, w) in t.windows(2).enumerate() {
+            let d = w[1] - w[0];
+            if (d - dt).abs() > tol {
                 return Err(err(
                     k + 3,
                     format!(

@@ -112,6 +112,16 @@ fn read_truth(t: &Table) -> Result<TruthLog, NavigateError> {
     } else {
         None
     };
+    for (k, r) in cols.iter().enumerate() {
+        let norm = nalgebra::Quaternion::new(r[7], r[8], r[9], r[10]).norm();
+        if (norm - 1.0).abs() > 1e-6 {
+            return Err(NavigateError::Input(format!(
+                "truth row {} (line {}): the attitude quaternion q0 … q3 has norm {norm}, not 1",
+                k + 1,
+                k + 2
+            )));
+        }
+    }
     let nav = cols
         .iter()
         .map(|r| NavState {
@@ -224,13 +234,22 @@ pub fn navigate(
     let samples = imu.columns(&IMU_COLUMNS)?;
     let truth = truth.map(read_truth).transpose()?;
     let t0 = truth.as_ref().map_or(samples[0][0] - dt, |t| t.t[0]);
-    let tol = 1e-6 * dt;
+    // Stamps far from zero (a Unix-epoch time) carry their own rounding.
+    let last_t = samples.last().map_or(t0, |r| r[0]);
+    let tol = (1e-6 * dt).max(4.0 * f64::EPSILON * t0.abs().max(last_t.abs()));
     let imu0 = samples
         .iter()
         .take_while(|r| r[0] <= t0 + tol)
         .next()
         .map(|r| [r[1], r[2], r[3], r[4], r[5], r[6]]);
     let rest: Vec<&Vec<f64>> = samples.iter().filter(|r| r[0] > t0 + tol).collect();
+    if rest.is_empty() {
+        return Err(NavigateError::Input(format!(
+            "no IMU sample after the truth's first row t_0 = {t0} s: the IMU log spans {} … {} s",
+            samples[0][0],
+            samples[samples.len() - 1][0]
+        )));
+    }
     if let Some(r) = rest.first()
         && (r[0] - (t0 + dt)).abs() > tol
     {
