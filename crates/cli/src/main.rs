@@ -655,6 +655,16 @@ fn main() -> ExitCode {
                 mc.threads,
                 mc.ns_per_step()
             );
+            if let Some((t, col, v)) = mc.first_non_finite() {
+                eprintln!(
+                    "error: the statistics stop being finite at t = {t} s ({col} = {v}; {} \
+                     diverged realisations): rms.csv and summary.json are written for \
+                     inspection, but they are not a result — check the scenario's values \
+                     (an initial state or a sensor figure far out of range?)",
+                    mc.diverged.len()
+                );
+                return ExitCode::FAILURE;
+            }
             ExitCode::SUCCESS
         }
     }

@@ -903,3 +903,29 @@ fn paper_navigate_refuses_bad_truths_and_takes_unix_epoch_stamps() {
     let (code, err) = navigate(&shift(&imu), &shift(&truth));
     assert_eq!(code, Some(0), "{err}");
 }
+
+#[test]
+fn a_run_whose_statistics_stop_being_finite_exits_1_with_a_verdict() {
+    let d = tmp("inf");
+    let sc = write(
+        &d,
+        "s.toml",
+        "name = \"x\"\nduration_s = 1.0\nruns = 2\n[trajectory]\ninitial_velocity_mps = [1e300, 0.0, 0.0]\n",
+    );
+    let out = sins()
+        .args([
+            "run",
+            sc.to_str().unwrap(),
+            "--out",
+            d.join("o").to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("stop being finite") && err.contains("rms_pos"),
+        "{err}"
+    );
+}

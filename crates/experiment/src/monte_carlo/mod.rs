@@ -117,6 +117,33 @@ pub struct MonteCarlo {
 }
 
 impl MonteCarlo {
+    /// The first row where a statistic stops being finite: its time, the
+    /// column and the value. The NEES columns count only when the run has
+    /// them (a filter); every RMS always counts.
+    #[must_use]
+    pub fn first_non_finite(&self) -> Option<(f64, &'static str, f64)> {
+        let nees = self
+            .rows
+            .iter()
+            .any(|r| r.nees_pos.is_finite() || r.nees_pos_vel.is_finite());
+        self.rows.iter().find_map(|r| {
+            let mut cols = vec![
+                ("rms_pos", r.rms_pos),
+                ("rms_pos_x", r.rms_pos_axis[0]),
+                ("rms_pos_y", r.rms_pos_axis[1]),
+                ("rms_pos_z", r.rms_pos_axis[2]),
+                ("rms_vel", r.rms_vel),
+                ("rms_att_deg", r.rms_att_deg),
+            ];
+            if nees {
+                cols.extend([("nees_pos", r.nees_pos), ("nees_pos_vel", r.nees_pos_vel)]);
+            }
+            cols.into_iter()
+                .find(|(_, v)| !v.is_finite())
+                .map(|(c, v)| (r.t, c, v))
+        })
+    }
+
     /// `filter_wall_s · 1e9 / (runs · steps)`.
     #[must_use]
     pub fn ns_per_step(&self) -> f64 {
