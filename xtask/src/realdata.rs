@@ -714,9 +714,7 @@ pub fn real_data(root: &Path, out: Option<&Path>) -> Result<Value> {
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, path)?;
+    sins_experiment::files::output::write_atomic(path, text.as_bytes())?;
     Ok(())
 }
 

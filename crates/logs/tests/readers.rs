@@ -135,3 +135,34 @@ fn truth_csv_and_kf_gins_truth() {
     let e = truth_all(&format!("{h}0,145,7,100,1,2,3,10,20,30\n")).unwrap_err();
     assert!(e.contains("line 2") && e.contains("latitude"), "{e}");
 }
+
+#[cfg(unix)]
+#[test]
+fn write_file_never_writes_through_a_planted_link_and_leaves_no_temporary() {
+    use sins_logs::csv::write_file;
+    let d = std::env::temp_dir().join(format!("sins-write-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let victim = d.join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    // A link at the name the old writer used (`.<name>.tmp<pid>`).
+    let planted = d.join(format!(".out.csv.tmp{}", std::process::id()));
+    std::os::unix::fs::symlink(&victim, &planted).unwrap();
+    let out = d.join("out.csv");
+    write_file(&out, b"new\n").unwrap();
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "new\n");
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    // A failed rename (the target is a directory) keeps what was there and
+    // leaves no temporary.
+    let blocked = d.join("blocked");
+    std::fs::create_dir_all(blocked.join("inside")).unwrap();
+    assert!(write_file(&blocked, b"x").is_err());
+    assert!(blocked.join("inside").is_dir());
+    let left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -1,7 +1,6 @@
 //! Result files (`docs/formats.md`), written to a temporary name and renamed.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde_json::json;
 
@@ -11,32 +10,15 @@ use crate::scenario::Scenario;
 
 /// Writes `bytes` to `path` through a temporary file in the same directory,
 /// then renames it into place: a reader never sees a half-written file and a
-/// failure leaves any previous file untouched.
+/// failure leaves any previous file untouched
+/// ([`sins_logs::csv::write_file`]: the temporary is created exclusively,
+/// under a name no one can plant a link at in advance).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
     let err = |e: std::io::Error| RunError::Write {
         path: path.to_owned(),
         message: e.to_string(),
     };
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(err)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(err)
+    sins_logs::csv::write_file(path, bytes).map_err(err)
 }
 
 /// A float as JSON (`null` for NaN or infinity, which JSON cannot hold).
