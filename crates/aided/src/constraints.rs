@@ -83,6 +83,32 @@ pub struct ZeroRate {
 
 const YZ: Matrix2x3<f64> = Matrix2x3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
 
+/// The Jacobian of `S (Cᵀ v + ω × l)` — rows `S` of the body-frame velocity
+/// of the point `l` (NHC: lateral and vertical; odometer: forward):
+/// `H_v = −S Cᵀ`, `H_ψ = S Cᵀ [v×]`, `H_bg = S [l×] D_g`, and with 21 states
+/// `H_sg = S [l×] diag(ω ⊘ (1 + s_g))`.
+fn body_velocity_rows<const K: usize, const D: usize>(
+    sel: &SMatrix<f64, K, 3>,
+    x: &InsState,
+    raw_rate: &Vector3<f64>,
+    lever: &Vector3<f64>,
+) -> SMatrix<f64, K, D> {
+    let ct = x.nav.att.inverse().to_rotation_matrix().into_inner();
+    let (w, inv) = rate(x, raw_rate);
+    let lx = lever.cross_matrix();
+    let mut h = SMatrix::<f64, K, D>::zeros();
+    h.fixed_view_mut::<K, 3>(0, idx::V).copy_from(&(-sel * ct));
+    h.fixed_view_mut::<K, 3>(0, idx::PSI)
+        .copy_from(&(sel * ct * x.nav.vel.cross_matrix()));
+    h.fixed_view_mut::<K, 3>(0, idx::BG)
+        .copy_from(&(sel * lx * Matrix3::from_diagonal(&inv)));
+    if D > idx::SA {
+        h.fixed_view_mut::<K, 3>(0, idx::SG)
+            .copy_from(&(sel * lx * Matrix3::from_diagonal(&w.component_mul(&inv))));
+    }
+    h
+}
+
 macro_rules! impl_constraints {
     ($d:literal) => {
         impl Measurement<InsState, $d, 2> for NonHolonomic {
@@ -94,20 +120,7 @@ macro_rules! impl_constraints {
                 nalgebra::Matrix2::from_diagonal(&self.sigma.component_mul(&self.sigma))
             }
             fn jacobian(&self, x: &InsState) -> Option<SMatrix<f64, 2, $d>> {
-                let ct = x.nav.att.inverse().to_rotation_matrix().into_inner();
-                let (w, inv) = rate(x, &self.raw_rate);
-                let lx = self.lever.cross_matrix();
-                let mut h = SMatrix::<f64, 2, $d>::zeros();
-                h.fixed_view_mut::<2, 3>(0, idx::V).copy_from(&(-YZ * ct));
-                h.fixed_view_mut::<2, 3>(0, idx::PSI)
-                    .copy_from(&(YZ * ct * x.nav.vel.cross_matrix()));
-                h.fixed_view_mut::<2, 3>(0, idx::BG)
-                    .copy_from(&(YZ * lx * Matrix3::from_diagonal(&inv)));
-                if $d > idx::SA {
-                    h.fixed_view_mut::<2, 3>(0, idx::SG)
-                        .copy_from(&(YZ * lx * Matrix3::from_diagonal(&w.component_mul(&inv))));
-                }
-                Some(h)
+                Some(body_velocity_rows(&YZ, x, &self.raw_rate, &self.lever))
             }
         }
 
@@ -121,20 +134,7 @@ macro_rules! impl_constraints {
                 nalgebra::Matrix1::new(self.sigma * self.sigma)
             }
             fn jacobian(&self, x: &InsState) -> Option<SMatrix<f64, 1, $d>> {
-                let ct = x.nav.att.inverse().to_rotation_matrix().into_inner();
-                let (w, inv) = rate(x, &self.raw_rate);
-                let lx = self.lever.cross_matrix();
-                let mut h = SMatrix::<f64, 1, $d>::zeros();
-                h.fixed_view_mut::<1, 3>(0, idx::V).copy_from(&(-X * ct));
-                h.fixed_view_mut::<1, 3>(0, idx::PSI)
-                    .copy_from(&(X * ct * x.nav.vel.cross_matrix()));
-                h.fixed_view_mut::<1, 3>(0, idx::BG)
-                    .copy_from(&(X * lx * Matrix3::from_diagonal(&inv)));
-                if $d > idx::SA {
-                    h.fixed_view_mut::<1, 3>(0, idx::SG)
-                        .copy_from(&(X * lx * Matrix3::from_diagonal(&w.component_mul(&inv))));
-                }
-                Some(h)
+                Some(body_velocity_rows(&X, x, &self.raw_rate, &self.lever))
             }
         }
 

@@ -443,11 +443,7 @@ fn zero_velocity_updates_find_a_simulated_stop_and_hold_it_through_an_outage() {
     );
     assert_ne!(stop, SIM);
     let dir = temp("stop");
-    let sc = Scenario::from_text(&stop, Path::new("sim.toml")).unwrap();
-    let files = simulate(&sc, sc.earth().unwrap(), 3, 0);
-    std::fs::write(dir.0.join("truth.csv"), &files.truth).unwrap();
-    std::fs::write(dir.0.join("imu.csv"), &files.imu).unwrap();
-    std::fs::write(dir.0.join("gnss.csv"), files.gnss.unwrap()).unwrap();
+    simulate_from(&dir.0, &stop);
     let text = |zupt: bool| {
         aided_text_from(
             &stop,
@@ -512,11 +508,7 @@ fn a_gyro_that_sees_the_earth_turning_sets_the_heading_while_standing() {
     );
     assert_ne!(good, SIM);
     let dir = temp("compass");
-    let sc = Scenario::from_text(&good, Path::new("sim.toml")).unwrap();
-    let files = simulate(&sc, sc.earth().unwrap(), 3, 0);
-    std::fs::write(dir.0.join("truth.csv"), &files.truth).unwrap();
-    std::fs::write(dir.0.join("imu.csv"), &files.imu).unwrap();
-    std::fs::write(dir.0.join("gnss.csv"), files.gnss.unwrap()).unwrap();
+    simulate_from(&dir.0, &good);
     let r = run(&dir.0, &aided_text_from(&good, "ekf", "")).unwrap();
     let s = &r.summary.start;
     assert_eq!(s.heading, "gyrocompass", "{s:?}");
