@@ -17,10 +17,10 @@ Tasks:
       and SVG) and write results.json and the report README.md to DIR
       (default docs/reproduction/; with --quick, docs/reproduction/quick/).
       The run goes to target/reproduction[-quick]/ first; DIR is rewritten
-      only when a number changed (timings aside) or with --force, so that
-      a rerun leaves the tree clean.
-      --quick: fewer realisations and rates (about 4 s on two cores; the
-               whole run about 23 s).
+      only when a number or the report's text changed (timings aside) or
+      with --force, so that a rerun leaves the tree clean.
+      --quick: fewer realisations and rates (about 9 s on two cores; the
+               whole run about 110 s).
       --check: rerun the quick version and fail if the committed
                docs/reproduction/quick/results.json is stale.
   real-data [--out DIR] [--check] [--force]

@@ -40,4 +40,4 @@ pub use monte_carlo::{
     Consistency, Divergence, Metrics, MonteCarlo, Observer, Row, RunOptions, Silent, StepRecord,
     implementation, realisation_rng, run,
 };
-pub use scenario::{EarthSettings, GnssSettings, Overrides, Scenario, TruthMode};
+pub use scenario::{EarthSettings, GnssSettings, NoisePath, Overrides, Scenario, TruthMode};

@@ -186,6 +186,12 @@ fn earth_scenarios_are_validated() {
         "{p:?}"
     );
     assert!(problems("[earth]\nmodel = \"wgs84\"\n[filter]\nstates = 21\n").is_empty());
+    // The common noise path is paper mode's.
+    let p = problems(&format!("{base}[sensor]\nnoise_path = \"common\"\n"));
+    assert!(
+        p.len() == 1 && p[0].starts_with("sensor.noise_path") && p[0].contains("paper mode"),
+        "{p:?}"
+    );
     let p = problems(&format!("{base}[gnss]\noutages = [[1.0, 2.0]]\n"));
     assert!(
         p[0].starts_with("gnss.outages") && p[0].contains("table"),

@@ -382,3 +382,55 @@ fn observers_see_every_recorded_step_and_every_realisation() {
         / 3.0;
     assert!((mc.rows.last().unwrap().rms_pos - ms.sqrt()).abs() < 1e-12);
 }
+
+/// `sensor.noise_path = "common"`: the sensor simulated once at its own
+/// rate, so rows of a data-rate sweep share one noise. With the same seed
+/// (and the truth made by the filter's own discretisation, which takes the
+/// integrator's bias out) the final RMS of 10 realisations at dt = 5 ms
+/// and 10 ms then differs by a fraction of a per cent, where independent
+/// per-step draws differ by several per cent.
+#[test]
+fn the_common_noise_path_gives_every_rate_the_same_noise() {
+    let at = |dt: f64, path: &str| {
+        let sc = scenario(&format!(
+            "runs = 10\nduration_s = 20.0\ndt_s = {dt}\n[trajectory]\ntruth = \"same_discretisation\"\n\
+             [sensor]\nnoise_path = \"{path}\"\n"
+        ));
+        run(&sc, RunOptions::default(), &Silent)
+            .unwrap()
+            .rows
+            .last()
+            .unwrap()
+            .rms_pos
+    };
+    let (c5, c10) = (at(0.005, "common"), at(0.01, "common"));
+    assert!((c5 / c10 - 1.0).abs() < 0.01, "common: {c5} vs {c10}");
+    let (p5, p10) = (at(0.005, "per_step"), at(0.01, "per_step"));
+    assert!((p5 / p10 - 1.0).abs() > 0.02, "per step: {p5} vs {p10}");
+    // The rate defaults to the sensor file's; it may be given; it must be
+    // positive; a sensor without a rate needs one; Earth mode refuses it.
+    let sc = scenario("[sensor]\nnoise_path = \"common\"\n");
+    assert_eq!(
+        sc.noise_path(),
+        sins_experiment::NoisePath::Common { rate_hz: 819.2 }
+    );
+    let sc = scenario("[sensor]\nnoise_path = \"common\"\ncommon_rate_hz = 2000.0\n");
+    assert_eq!(
+        sc.noise_path(),
+        sins_experiment::NoisePath::Common { rate_hz: 2000.0 }
+    );
+    assert_eq!(
+        problems("[sensor]\nnoise_path = \"common\"\ncommon_rate_hz = 0.0\n"),
+        ["sensor.common_rate_hz: must be finite and > 0 Hz, got 0"]
+    );
+    let p = problems(
+        "[sensor]\npreset = \"ideal\"\nnoise_path = \"common\"\n[filter]\nkind = \"none\"\n",
+    );
+    assert!(
+        p.len() == 1
+            && p[0].starts_with("sensor.common_rate_hz: noise_path = \"common\" needs a rate"),
+        "{p:?}"
+    );
+    let p = problems("[sensor]\nnoise_path = \"sometimes\"\n");
+    assert!(p[0].starts_with("sensor.noise_path"), "{p:?}");
+}

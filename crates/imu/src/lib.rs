@@ -43,6 +43,15 @@
 //! the next interval (an integrating sensor does not lose what it has not
 //! yet put out).
 //!
+//! # One noise for every rate
+//!
+//! [`ResampledImu`] simulates the sensor at its native rate `1/h` and reads
+//! it out over intervals of any length `dt`: each output is the mean of the
+//! held native samples over its interval, so that runs at different `dt`
+//! with the same generator see the same physical noise (the integral of the
+//! output over a common time is identical), instead of a fresh draw of
+//! variance `N²/dt` per output.
+//!
 //! The paper's "ideal" sensor is noise only ([`ErrorTerms::NOISE_ONLY`]); its
 //! "real" sensor adds bias and scale factor ([`ErrorTerms::PAPER_REAL`]).
 //!
@@ -92,11 +101,13 @@
 pub mod allan;
 mod model;
 pub mod presets;
+mod resample;
 mod sim;
 mod spec;
 pub mod units;
 
 pub use model::{ErrorTerms, GaussMarkov, ImuError, ImuModel, TriadModel, TriadModelBuilder};
+pub use resample::{Readout, ResampledImu};
 pub use sim::{DiscreteImu, DiscreteTriad, ImuIncrement, ImuSample, ImuState, TriadState};
 pub use spec::{Figure, SensorSpec, SpecError};
 

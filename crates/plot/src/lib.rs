@@ -45,6 +45,9 @@ pub struct Series {
     pub markers: bool,
     /// A dashed line.
     pub dashed: bool,
+    /// A shaded area between these points (the lower edge) and `points`
+    /// (the upper edge), e.g. a confidence band, instead of a line.
+    pub lower: Option<Vec<(f64, f64)>>,
 }
 
 impl Series {
@@ -57,6 +60,21 @@ impl Series {
             color,
             markers: false,
             dashed: false,
+            lower: None,
+        }
+    }
+    /// A shaded area between `lower` and `upper` (same x values), drawn
+    /// translucent in `color` below every line.
+    #[must_use]
+    pub fn area(
+        label: impl Into<String>,
+        lower: Vec<(f64, f64)>,
+        upper: Vec<(f64, f64)>,
+        color: RGBColor,
+    ) -> Self {
+        Self {
+            lower: Some(lower),
+            ..Self::line(label, upper, color)
         }
     }
     /// Dashed instead.
@@ -198,19 +216,27 @@ macro_rules! draw_on {
                 }
             }
         }
-        for s in &c.series {
+        let keep = |(x, y): &(f64, f64)| {
+            x.is_finite() && y.is_finite() && (!c.log_x || *x > 0.0) && (!c.log_y || *y > 0.0)
+        };
+        for s in c.series.iter().filter(|s| s.lower.is_some()) {
+            let shade = s.color.mix(0.18);
+            let mut poly: Vec<(f64, f64)> = s.points.iter().copied().filter(keep).collect();
+            if let Some(lower) = &s.lower {
+                poly.extend(lower.iter().rev().copied().filter(keep));
+            }
+            let a = cc
+                .draw_series(std::iter::once(Polygon::new(poly, shade.filled())))
+                .map_err(anyhow_like)?;
+            if !s.label.is_empty() {
+                a.label(s.label.clone()).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], shade.filled())
+                });
+            }
+        }
+        for s in c.series.iter().filter(|s| s.lower.is_none()) {
             let color = s.color;
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .copied()
-                .filter(|(x, y)| {
-                    x.is_finite()
-                        && y.is_finite()
-                        && (!c.log_x || *x > 0.0)
-                        && (!c.log_y || *y > 0.0)
-                })
-                .collect();
+            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(keep).collect();
             // A series with an empty label draws without a legend entry.
             let labelled = !s.label.is_empty();
             if s.markers {
@@ -226,8 +252,11 @@ macro_rules! draw_on {
                     .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
                     .map_err(anyhow_like)?;
                 if labelled {
+                    // The legend's icon dashed too: two strokes with a gap.
                     a.label(s.label.clone()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (8, 0)], color.stroke_width(2))
+                            + PathElement::new(vec![(13, 0), (21, 0)], color.stroke_width(2))
                     });
                 }
             } else {
@@ -264,7 +293,9 @@ where
         c.log_x,
     );
     let mut ys = range(
-        c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
+        c.series
+            .iter()
+            .flat_map(|s| s.points.iter().chain(s.lower.iter().flatten()).map(|p| p.1)),
         c.log_y,
     );
     if let Some((lo, hi, _)) = &c.band {

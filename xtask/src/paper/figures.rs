@@ -4,8 +4,21 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use super::plan::{PaperNumbers, RateRow, Runs};
-use sins_plot::{COLORS, Chart, Legend, Series, save};
+use super::plan::{Exp, PaperNumbers, RateRow, Runs};
+use sins_plot::{COLORS, Chart, Legend, RGBColor, Series, save};
+
+/// An experiment's 3-D position RMS over time and, shaded, its 95 % band.
+fn rms_with_band(label: &str, e: &Exp, color: RGBColor) -> [Series; 2] {
+    [
+        Series::area(
+            "",
+            e.series(|r| r.rms_pos_ci95.0),
+            e.series(|r| r.rms_pos_ci95.1),
+            color,
+        ),
+        Series::line(label, e.series(|r| r.rms_pos), color),
+    ]
+}
 
 /// Draws every figure of the report into `out` (PNG and SVG).
 pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
@@ -23,9 +36,13 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
             x_label: "time, s".into(),
             y_label: "position RMS over realisations, m".into(),
             series: vec![
+                Series::area(
+                    "3-D, 95 % band",
+                    fig1.series(|r| r.rms_pos_ci95.0),
+                    fig1.series(|r| r.rms_pos_ci95.1),
+                    c[0],
+                ),
                 Series::line("3-D", fig1.series(|r| r.rms_pos), c[0]),
-                Series::line("3-D, 95 % band", fig1.series(|r| r.rms_pos_ci95.0), c[0]).dashed(),
-                Series::line("", fig1.series(|r| r.rms_pos_ci95.1), c[0]).dashed(),
                 Series::line("filter's σ", fig1.series(|r| r.sigma_pos), c[4]),
                 Series::line("north (x)", fig1.series(|r| r.rms_pos_axis[0]), c[1]).dashed(),
                 Series::line("east (y)", fig1.series(|r| r.rms_pos_axis[1]), c[2]).dashed(),
@@ -44,14 +61,13 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
             title: "Model mismatch: 16-state filter on eq. (7) data".into(),
             x_label: "time, s".into(),
             y_label: "3-D position RMS, m".into(),
-            series: vec![
-                Series::line("Fig. 1 (ideal sensor)", fig1.series(|r| r.rms_pos), c[0]),
-                Series::line(
-                    "mismatch (real sensor, ideal model)",
-                    mismatch.series(|r| r.rms_pos),
-                    c[1],
-                ),
-            ],
+            series: [
+                rms_with_band("Fig. 1 (ideal sensor)", fig1, c[0]),
+                rms_with_band("mismatch (real sensor, ideal model)", mismatch, c[1]),
+            ]
+            .into_iter()
+            .flatten()
+            .collect(),
             log_x: false,
             log_y: false,
             band: None,
@@ -65,30 +81,20 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
             title: "Fig. 2: 28 states on the real sensor".into(),
             x_label: "time, s".into(),
             y_label: "3-D position RMS, m".into(),
-            series: vec![
-                Series::line(
-                    "Fig. 1 (16 states, ideal sensor)",
-                    fig1.series(|r| r.rms_pos),
-                    c[0],
-                ),
-                Series::line(
-                    "mismatch (16 states, real sensor)",
-                    mismatch.series(|r| r.rms_pos),
-                    c[1],
-                ),
-                Series::line(
-                    "28 states, from the prior mean",
-                    fig2.series(|r| r.rms_pos),
-                    c[4],
-                )
-                .dashed(),
-                Series::line(
-                    "28 states, calibrated start",
-                    fig2cal.series(|r| r.rms_pos),
-                    c[2],
-                )
-                .dashed(),
-            ],
+            series: [
+                rms_with_band("Fig. 1 (16 states, ideal sensor)", fig1, c[0]),
+                rms_with_band("mismatch (16 states, real sensor)", mismatch, c[1]),
+                rms_with_band("28 states, from the prior mean", fig2, c[4]),
+            ]
+            .into_iter()
+            .flatten()
+            .chain([Series::line(
+                "28 states, calibrated start (band as Fig. 1's)",
+                fig2cal.series(|r| r.rms_pos),
+                c[2],
+            )
+            .dashed()])
+            .collect(),
             log_x: false,
             log_y: false,
             band: None,
@@ -112,24 +118,31 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
                 x_label: "discretisation time, s".into(),
                 y_label: "3-D position RMS at 60 s, m".into(),
                 series: vec![
+                    final_band(&pick, "analytic", c[0]),
                     Series::line(
-                        "ours, truth analytic",
+                        "ours, per step, truth analytic (95 % band shaded)",
                         pick(&|r| r.get("analytic").final_rms()),
                         c[0],
                     ),
                     Series::line(
-                        "ours, truth same discretisation",
+                        "ours, per step, truth same discretisation",
                         pick(&|r| r.get("same_discretisation").final_rms()),
                         c[1],
                     )
                     .dashed(),
+                    final_band(&pick, "common", c[2]),
+                    Series::line(
+                        "ours, common noise path (819.2 Hz), truth analytic",
+                        pick(&|r| r.get("common").final_rms()),
+                        c[2],
+                    ),
                     Series::line("paper (MATLAB)", paper_rms.clone(), c[5]).markers(),
                 ],
                 log_x: true,
                 log_y: true,
                 band: None,
                 vbands: None,
-                legend: Legend::Middle,
+                legend: Legend::Lower,
             },
             Chart {
                 title: "Run time of the Monte Carlo vs discretisation time".into(),
@@ -158,6 +171,7 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
             },
         ],
     )?;
+    paper_fit(out, runs, &pick, &paper_rms)?;
     let (lo, hi) = fig1.mc.nees_pos_bounds;
     save(
         &out.join("beyond"),
@@ -167,11 +181,13 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
                 x_label: "discretisation time, s".into(),
                 y_label: "3-D position RMS at 60 s, m".into(),
                 series: vec![
+                    final_band(&pick, "analytic", c[0]),
                     Series::line(
-                        "paper integrator",
+                        "paper integrator (95 % band shaded)",
                         pick(&|r| r.get("analytic").final_rms()),
                         c[0],
                     ),
+                    final_band(&pick, "analytic_heun", c[2]),
                     Series::line(
                         "Heun (trapezoidal)",
                         pick(&|r| r.get("analytic_heun").final_rms()),
@@ -191,7 +207,17 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
                 x_label: "time, s".into(),
                 y_label: "3-D position RMS, m  /  average NEES".into(),
                 series: vec![
-                    Series::line("UKF position RMS", fig1.series(|r| r.rms_pos), c[0]),
+                    Series::area(
+                        "",
+                        fig1.series(|r| r.rms_pos_ci95.0),
+                        fig1.series(|r| r.rms_pos_ci95.1),
+                        c[0],
+                    ),
+                    Series::line(
+                        "UKF position RMS (95 % band shaded)",
+                        fig1.series(|r| r.rms_pos),
+                        c[0],
+                    ),
                     Series::line("EKF position RMS", ekf.series(|r| r.rms_pos), c[1]).dashed(),
                     Series::line(
                         "UKF position NEES (3 dof)",
@@ -215,4 +241,88 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
         ],
     )?;
     Ok(())
+}
+
+type Pick<'a> = dyn Fn(&dyn Fn(&RateRow) -> f64) -> Vec<(f64, f64)> + 'a;
+
+/// The shaded 95 % band of the final RMS of table variant `id`, rate by
+/// rate.
+fn final_band(pick: &Pick<'_>, id: &str, color: RGBColor) -> Series {
+    let end = |r: &RateRow, hi: bool| {
+        r.get(id).mc.rows.last().map_or(f64::NAN, |l| {
+            if hi {
+                l.rms_pos_ci95.1
+            } else {
+                l.rms_pos_ci95.0
+            }
+        })
+    };
+    Series::area("", pick(&|r| end(r, false)), pick(&|r| end(r, true)), color)
+}
+
+/// The inferred reading (`configs/paper/paper-fit.toml`): its Fig. 1,
+/// mismatch and Fig. 2 over time, and its table against the paper's.
+fn paper_fit(out: &Path, runs: &Runs, pick: &Pick<'_>, paper_rms: &[(f64, f64)]) -> Result<()> {
+    let c = COLORS;
+    Ok(save(
+        &out.join("paper-fit"),
+        &[
+            Chart {
+                title: "Inferred reading (not the paper's settings): RMS vs time".into(),
+                x_label: "time, s".into(),
+                y_label: "3-D position RMS, m".into(),
+                series: [
+                    rms_with_band(
+                        "Fig. 1 (16 states, ideal sensor)",
+                        runs.get("paper-fit"),
+                        c[0],
+                    ),
+                    rms_with_band(
+                        "mismatch (16 states, real sensor)",
+                        runs.get("paper-fit-mismatch"),
+                        c[1],
+                    ),
+                    rms_with_band(
+                        "Fig. 2 (28 states, prior mean)",
+                        runs.get("paper-fit-fig2"),
+                        c[4],
+                    ),
+                ]
+                .into_iter()
+                .flatten()
+                .collect(),
+                log_x: false,
+                log_y: false,
+                band: None,
+                vbands: None,
+                legend: Legend::Upper,
+            },
+            Chart {
+                title: "Inferred reading: RMS at 60 s vs discretisation time".into(),
+                x_label: "discretisation time, s".into(),
+                y_label: "3-D position RMS at 60 s, m".into(),
+                series: vec![
+                    final_band(pick, "paper_fit", c[0]),
+                    Series::line(
+                        "inferred reading, per step (95 % band shaded)",
+                        pick(&|r| r.get("paper_fit").final_rms()),
+                        c[0],
+                    ),
+                    final_band(pick, "paper_fit_common", c[2]),
+                    Series::line(
+                        "inferred reading, common noise path",
+                        pick(&|r| r.get("paper_fit_common").final_rms()),
+                        c[2],
+                    )
+                    .dashed(),
+                    Series::line("paper (MATLAB)", paper_rms.to_vec(), c[5]).markers(),
+                ],
+                log_x: true,
+                log_y: true,
+                band: None,
+                vbands: None,
+                legend: Legend::Upper,
+            },
+        ],
+    )?)
 }

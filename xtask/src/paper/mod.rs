@@ -96,6 +96,13 @@ fn results(m: &Manifest, runs: &Runs, quick: bool, total: f64) -> Value {
         "slowdown_28_vs_16": slowdown,
         "implementation": implementation(&runs.get("fig2").sc, None),
         "beyond": { "fig1_ekf": runs.get("fig1-ekf").json() },
+        "paper_fit": {
+            "note": "an inferred reading (configs/paper/paper-fit.toml), not the paper's stated settings",
+            "fig1": runs.get("paper-fit").json(),
+            "mismatch": runs.get("paper-fit-mismatch").json(),
+            "fig2": runs.get("paper-fit-fig2").json(),
+            "mismatch_ratio": runs.get("paper-fit-mismatch").final_rms() / runs.get("paper-fit").final_rms(),
+        },
         "sensitivity": {
             "mismatch_errors_scaled": factored("mismatch-errors-x", true),
             "fig2_calibration_residual_scaled": factored("fig2-calibrated-residual-x", false),

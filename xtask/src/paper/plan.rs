@@ -46,6 +46,14 @@ pub struct Variant {
     pub file: String,
     #[serde(default)]
     pub runs: Option<u64>,
+    /// Realisations under `--quick` when `runs` is given (default: the
+    /// quick run's count, or `runs` if smaller).
+    #[serde(default)]
+    pub quick_runs: Option<u64>,
+    /// A table variant's key that takes the rate's value (a number; e.g.
+    /// `dt_s` for a file that is not one of the per-rate files).
+    #[serde(default)]
+    pub rate_key: Option<String>,
     #[serde(default)]
     pub set: BTreeMap<String, toml::Value>,
     #[serde(default)]
@@ -110,7 +118,8 @@ impl Manifest {
                 m.paper.table.len()
             );
         }
-        const KNOWN: [&str; 8] = [
+        const KNOWN: [&str; 9] = [
+            "paper_fit",
             "fig1",
             "mismatch",
             "fig2",
@@ -196,8 +205,14 @@ pub struct Runner<'a> {
     pub log: Vec<String>,
 }
 
-fn overrides(v: &Variant, rate: Option<&str>) -> Overrides {
+fn overrides(v: &Variant, rate: Option<&str>) -> Result<Overrides> {
     let mut o = Overrides::none();
+    if let (Some(key), Some(r)) = (&v.rate_key, rate) {
+        let value: f64 = r
+            .parse()
+            .with_context(|| format!("the rate `{r}` is not a number (for `{key}`)"))?;
+        o = o.set(key, value);
+    }
     for (k, val) in &v.set {
         let val = match (val, rate) {
             (toml::Value::String(s), Some(r)) => toml::Value::String(s.replace("{rate}", r)),
@@ -208,7 +223,7 @@ fn overrides(v: &Variant, rate: Option<&str>) -> Overrides {
     for (k, f) in &v.scale {
         o = o.scale(k, *f);
     }
-    o
+    Ok(o)
 }
 
 impl Runner<'_> {
@@ -216,15 +231,17 @@ impl Runner<'_> {
         let file = rate.map_or_else(|| v.file.clone(), |r| v.file.replace("{rate}", r));
         Ok(Scenario::from_file_with(
             &self.dir.join(file),
-            &overrides(v, rate),
+            &overrides(v, rate)?,
         )?)
     }
 
     fn run_one(&mut self, label: &str, v: &Variant, rate: Option<&str>) -> Result<Exp> {
         let sc = self.scenario(v, rate)?;
+        let quick = self.manifest.quick.runs;
         let runs = match (v.runs, self.quick) {
-            (Some(n), _) => Some(n),
-            (None, true) => Some(self.manifest.quick.runs.min(sc.runs())),
+            (Some(n), false) => Some(n),
+            (Some(n), true) => Some(v.quick_runs.unwrap_or(quick.min(n))),
+            (None, true) => Some(quick.min(sc.runs())),
             (None, false) => None,
         };
         let started = Instant::now();
@@ -287,10 +304,10 @@ impl Runner<'_> {
             let mut runs = BTreeMap::new();
             for v in &m.table.variant {
                 let file = v.variant.file.replace("{rate}", rate);
-                let label = if v.variant.set.is_empty() {
-                    file
-                } else {
-                    format!("{file} ({})", v.id)
+                let label = match (&v.variant.rate_key, v.variant.set.is_empty()) {
+                    (Some(key), _) => format!("{file} ({}, {key} = {rate})", v.id),
+                    (None, true) => file,
+                    (None, false) => format!("{file} ({})", v.id),
                 };
                 let e = self.run_one(&label, &v.variant, Some(rate))?;
                 runs.insert(v.id.clone(), e);

@@ -130,6 +130,178 @@ fn band(e: &Exp) -> (f64, f64) {
         .map_or((f64::NAN, f64::NAN), |l| l.rms_pos_ci95)
 }
 
+/// An experiment's final RMS position with its 95 % band, `v (lo–hi)`.
+fn with_band(e: &Exp) -> String {
+    let (lo, hi) = band(e);
+    format!("{} ({}–{})", f3(e.final_rms()), f3(lo), f3(hi))
+}
+
+/// The table's columns in the report's table, in order.
+const RATE_COLUMNS: [&str; 4] = ["analytic", "analytic_500", "common", "common_500"];
+
+fn rate_rows(m: &Manifest, runs: &Runs) -> String {
+    let mut w = String::new();
+    for row in &runs.table {
+        let [dt, prms, _] = m.paper.table[row.index];
+        let cells: Vec<String> = RATE_COLUMNS
+            .iter()
+            .map(|id| with_band(row.get(id)))
+            .collect();
+        let _ = writeln!(w, "| {dt} | {prms} | {} |", cells.join(" | "));
+    }
+    w
+}
+
+/// `(dt, final RMS)` of the rows with dt ≤ 10 ms (the paper's smooth
+/// range), from `value`.
+fn small_rows(
+    m: &Manifest,
+    runs: &Runs,
+    value: impl Fn(&super::plan::RateRow) -> f64,
+) -> Vec<(f64, f64)> {
+    runs.table
+        .iter()
+        .map(|r| (m.paper.table[r.index][0], value(r)))
+        .filter(|(dt, _)| *dt <= 0.01 + 1e-12)
+        .collect()
+}
+
+/// `(max − min) / min` of the values, %.
+fn spread_pct(points: &[(f64, f64)]) -> f64 {
+    let lo = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    100.0 * (hi - lo) / lo
+}
+
+/// The least-squares fit RMS² = A² + (B·dt)² (dt in ms): `(A m, B m/ms)`,
+/// B `None` where the fitted slope is negative (no rise).
+fn fit(points: &[(f64, f64)]) -> (f64, Option<f64>) {
+    let n = points.len() as f64;
+    let xs: Vec<f64> = points.iter().map(|p| (p.0 * 1e3).powi(2)).collect();
+    let ys: Vec<f64> = points.iter().map(|p| p.1 * p.1).collect();
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let slope = sxy / sxx;
+    let a2 = my - slope * mx;
+    (a2.max(0.0).sqrt(), (slope >= 0.0).then(|| slope.sqrt()))
+}
+
+fn fit_text(label: &str, points: &[(f64, f64)]) -> String {
+    match fit(points) {
+        (a, Some(b)) => format!("{label} A = {}, B = {b:.3} m/ms", f3(a)),
+        (a, None) => format!(
+            "{label} A = {}, no rise (the fitted slope is negative)",
+            f3(a)
+        ),
+    }
+}
+
+/// "yes, inside the band" / "in size" / "no", for an RMS against the
+/// paper's value.
+fn verdict_rms(e: &Exp, paper: f64) -> String {
+    let (lo, hi) = band(e);
+    let r = e.final_rms() / paper;
+    if (lo..=hi).contains(&paper) {
+        "yes: the paper's value is inside the 95 % band".to_owned()
+    } else if (0.5..=2.0).contains(&r) {
+        format!("in size only: ours / paper = {r:.2}, outside the band")
+    } else {
+        format!("no: ours / paper = {r:.2}")
+    }
+}
+
+fn verdict_ratio(ours: f64, paper: f64) -> String {
+    let r = ours / paper;
+    if (r - 1.0).abs() <= 0.2 {
+        format!("close: ours / paper = {r:.2}")
+    } else {
+        format!("no: ours / paper = {r:.2}")
+    }
+}
+
+/// The inferred reading's table: the paper's numbers against it.
+fn paper_fit_rows(m: &Manifest, runs: &Runs) -> String {
+    let mut w = String::new();
+    let (f1, mm, f2) = (
+        runs.get("paper-fit"),
+        runs.get("paper-fit-mismatch"),
+        runs.get("paper-fit-fig2"),
+    );
+    let p10 = paper_row(m, 0.01).map_or(f64::NAN, |r| r[1]);
+    let _ = writeln!(
+        w,
+        "| Fig. 1: RMS at 60 s, dt = 10 ms, m | {p10} | {} | {} |",
+        with_band(f1),
+        verdict_rms(f1, p10)
+    );
+    let ratio = mm.final_rms() / f1.final_rms();
+    let _ = writeln!(
+        w,
+        "| mismatch ratio (mismatch / Fig. 1 at 60 s) | {} | {ratio:.2} ({} m / {} m) | {} |",
+        m.paper.mismatch_ratio,
+        f3(mm.final_rms()),
+        f3(f1.final_rms()),
+        verdict_ratio(ratio, m.paper.mismatch_ratio)
+    );
+    let r2 = f2.final_rms() / f1.final_rms();
+    let _ = writeln!(
+        w,
+        "| Fig. 2: 28 states (prior mean) approach the ideal model | approaches Fig. 1 | {} m, {r2:.2} × Fig. 1 | {} |",
+        with_band(f2),
+        if r2 <= 1.2 {
+            "yes".to_owned()
+        } else {
+            format!("no: {r2:.1} × Fig. 1")
+        }
+    );
+    for row in &runs.table {
+        let [dt, prms, _] = m.paper.table[row.index];
+        let (a, c) = (row.get("paper_fit"), row.get("paper_fit_common"));
+        let _ = writeln!(
+            w,
+            "| table, dt = {dt} s: RMS at 60 s, m (per step / common path) | {prms} | {} / {} | {} / {} |",
+            with_band(a),
+            with_band(c),
+            verdict_rms(a, prms),
+            verdict_rms(c, prms)
+        );
+    }
+    let pts = small_rows(m, runs, |r| r.get("paper_fit_common").final_rms());
+    let paper: Vec<(f64, f64)> = paper_small(m);
+    let _ = writeln!(
+        w,
+        "| table: spread of the rows with dt ≤ 10 ms, % (common path) | {:.2} | {:.2} | {} |",
+        spread_pct(&paper),
+        spread_pct(&pts),
+        if spread_pct(&pts) <= 2.0 * spread_pct(&paper) {
+            "yes"
+        } else {
+            "no"
+        }
+    );
+    w
+}
+
+/// The paper's row for `dt`, if it ran.
+fn paper_row(m: &Manifest, dt: f64) -> Option<[f64; 3]> {
+    m.paper
+        .table
+        .iter()
+        .copied()
+        .find(|r| (r[0] - dt).abs() < 1e-12)
+}
+
+/// The paper's `(dt, RMS)` for dt ≤ 10 ms (all its rows, whatever ran).
+fn paper_small(m: &Manifest) -> Vec<(f64, f64)> {
+    m.paper
+        .table
+        .iter()
+        .filter(|r| r[0] <= 0.01 + 1e-12)
+        .map(|r| (r[0], r[1]))
+        .collect()
+}
+
 /// The name a choice has in the scenario file.
 fn toml_name<T: serde::Serialize>(v: &T) -> String {
     serde_json::to_value(v)
@@ -183,11 +355,15 @@ fn choices(runs: &Runs) -> String {
     let is = sc.initial_sigma();
     let pn = sc.process_noise();
     let sg = sc.sensor().gyro();
+    let sa = sc.sensor().accel();
+    // The real sensor's spreads: the mismatch experiment's.
+    let sgm = runs.get("mismatch").sc.sensor();
     let rows = [
         ("trajectory", "start at rest at the origin, level, heading north; 20 m/s² north for 60 s; no rotation".to_owned()),
         ("frames, gravity", "flat non-rotating NED frame, g = [0, 0, 9.80665] m/s²".to_owned()),
-        ("noise figures", format!("ADIS1635x-family values (crates/imu/presets/adis16354.toml): gyro {:.3} °/s/√Hz, accelerometer 0.26 mg/√Hz — not checked against the ADIS16354 datasheet", sg.noise_density().x.to_degrees())),
-        ("biases and scale factors of the real sensor", "drawn per realisation: scale factors N(0, 1 %) (sensitivity tolerance as 1σ), gyro bias N(0, 0.015 °/s), accelerometer bias N(0, 0.5 mg) (in-run bias stability as the turn-on spread)".to_owned()),
+        ("noise figures", format!("the ADIS16354 preset (crates/imu/presets/adis16354.toml): gyro {:.3} °/s/√Hz, confirmed against the ADIS16350/55 data sheet (shared gyro); accelerometer {:.2} mg/√Hz, the ADIS1635x-family value, unconfirmed", sg.noise_density().x.to_degrees(), sa.noise_density().x / 9.80665e-3)),
+        ("biases and scale factors of the real sensor", format!("drawn per realisation: gyro scale factor N(0, {:.3} %) (the data sheet's ±1 % limit read as 3σ), accelerometer scale factor N(0, {:.3} %) (unconfirmed ±1 % as 1σ), gyro bias N(0, {:.3} °/s), accelerometer bias N(0, {:.2} mg) (in-run bias stability as the turn-on spread; the data sheet gives no initial-bias figure)", 100.0 * sgm.gyro().scale_factor_sigma().x, 100.0 * sgm.accel().scale_factor_sigma().x, sgm.gyro().bias_sigma().x.to_degrees(), sgm.accel().bias_sigma().x / 9.80665e-3)),
+        ("noise path", "per step (one sample of variance N²/dt per filter step), as the paper's model; the table is also given on the common noise path (the sensor at its 819.2 Hz, averaged over each step)".to_owned()),
         ("process noise", format!("spectral densities q_a = {} (m/s²)²/s, q_ω = {} (rad/s)²/s, q_q = {}, zero for r, V and the sensor errors", pn.a, pn.w, pn.q)),
         ("P₀", format!("σ_r = {} m, σ_V = {} m/s, σ_q = {}, σ_a = {} m/s², σ_ω = {} rad/s; sensor errors: their drawn spreads (prior mean) or a calibration residual (calibrated)", is.position_m, is.velocity_mps, is.quaternion, is.specific_force_mps2, is.rate_rad_s)),
         ("initial estimate", "the truth plus an error drawn from N(0, P₀), quaternion normalised".to_owned()),
@@ -342,6 +518,8 @@ pub fn report(
     );
     v.insert("consistency", consistency(m, runs));
     v.insert("choices_rows", choices(runs));
+    insert_rate_table(&mut v, m, runs, fig1);
+    insert_paper_fit(&mut v, m, runs);
     v.insert("sensitivity_rows", sensitivity(m, runs));
     v.insert(
         "log",
@@ -351,4 +529,109 @@ pub fn report(
             .collect::<String>(),
     );
     fill(TEMPLATE, &v)
+}
+
+/// The slots of "The data-rate table, every way".
+fn insert_rate_table(v: &mut BTreeMap<&str, String>, m: &Manifest, runs: &Runs, fig1: &Exp) {
+    let first = runs.table.first().expect("the table ran");
+    let rate = match first.get("common").sc.noise_path() {
+        sins_experiment::NoisePath::Common { rate_hz } => rate_hz,
+        sins_experiment::NoisePath::PerStep => f64::NAN,
+    };
+    v.insert("common_rate", format!("{rate}"));
+    v.insert("runs_50", first.get("analytic").mc.runs.to_string());
+    v.insert("runs_500", first.get("analytic_500").mc.runs.to_string());
+    v.insert("rate_rows", rate_rows(m, runs));
+    v.insert("fig1_band", {
+        let (lo, hi) = band(fig1);
+        format!("{}–{}", f3(lo), f3(hi))
+    });
+    let paper = paper_small(m);
+    let (n50, n500) = (
+        first.get("analytic").mc.runs,
+        first.get("analytic_500").mc.runs,
+    );
+    let cols: Vec<(String, &str)> = vec![
+        (format!("per step, {n50} runs"), "analytic"),
+        (format!("per step, {n500} runs"), "analytic_500"),
+        (format!("common path, {n50} runs"), "common"),
+        (format!("common path, {n500} runs"), "common_500"),
+    ];
+    let small: Vec<(String, Vec<(f64, f64)>)> = cols
+        .iter()
+        .map(|(label, id)| {
+            (
+                label.clone(),
+                small_rows(m, runs, |r| r.get(id).final_rms()),
+            )
+        })
+        .collect();
+    let mut spreads = vec![format!("paper {:.2} %", spread_pct(&paper))];
+    spreads.extend(
+        small
+            .iter()
+            .map(|(l, p)| format!("{l} {:.2} %", spread_pct(p))),
+    );
+    v.insert("row_spreads", spreads.join(", "));
+    let every: Vec<(f64, f64)> = runs
+        .table
+        .iter()
+        .map(|r| (m.paper.table[r.index][0], r.get("common_500").final_rms()))
+        .collect();
+    let paper_all: Vec<(f64, f64)> = m.paper.table.iter().map(|r| (r[0], r[1])).collect();
+    let fits = [
+        fit_text("over dt ≤ 10 ms, the paper", &paper),
+        fit_text(&format!("ours, common path, {n500} runs,"), &small[3].1),
+        fit_text("over every row, the paper", &paper_all),
+        fit_text(&format!("ours, common path, {n500} runs,"), &every),
+    ];
+    v.insert("fits", fits.join("; "));
+    // ½·a·t per ms of dt, a = 20 m/s² for t = 60 s.
+    let t = fig1.sc.steps() as f64 * fig1.sc.dt();
+    let slope = 0.5 * 20.0 * t * 1e-3;
+    v.insert("integrator_slope", format!("{slope:.3}"));
+    // The noise level A at which that slope gives the paper's rise from
+    // its first to its last row: RMS(last)/RMS(first) = √(1 + (B·dt/A)²)
+    // (the first row's own rise neglected).
+    let (p0, p1) = (m.paper.table[0], m.paper.table[m.paper.table.len() - 1]);
+    let rise = p1[1] / p0[1];
+    v.insert("paper_rise", format!("{rise:.2}"));
+    v.insert(
+        "shape_level",
+        format!("{:.0}", slope * p1[0] * 1e3 / (rise * rise - 1.0).sqrt()),
+    );
+}
+
+/// The slots of "An inferred reading".
+fn insert_paper_fit(v: &mut BTreeMap<&str, String>, m: &Manifest, runs: &Runs) {
+    let sc = &runs.get("paper-fit-mismatch").sc;
+    let (g, a) = (sc.sensor().gyro(), sc.sensor().accel());
+    v.insert(
+        "pf_gyro",
+        format!("{}", round6(g.noise_density().x.to_degrees())),
+    );
+    v.insert(
+        "pf_accel",
+        format!("{}", round6(a.noise_density().x / 9.80665e-3)),
+    );
+    v.insert(
+        "pf_scale",
+        format!("{}", round6(100.0 * a.scale_factor_sigma().x)),
+    );
+    v.insert(
+        "pf_abias",
+        format!("{}", round6(a.bias_sigma().x / 9.80665e-3)),
+    );
+    v.insert("pf_rows", paper_fit_rows(m, runs));
+    let at_100 = runs
+        .table
+        .iter()
+        .find(|r| (m.paper.table[r.index][0] - 0.1).abs() < 1e-12)
+        .map_or("—".to_owned(), |r| f3(r.get("paper_fit").final_rms()));
+    v.insert("pf_100", at_100);
+}
+
+/// A datasheet figure back from SI, without the round-off's tail.
+fn round6(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
 }

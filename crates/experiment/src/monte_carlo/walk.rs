@@ -7,13 +7,13 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
-use sins_imu::{DiscreteImu, ImuState};
+use sins_imu::{DiscreteImu, ImuState, Readout, ResampledImu};
 use sins_strapdown::NavState;
 use sins_strapdown::paper::PaperBatch;
 use sins_strapdown::paper::initial::{LaneStart, SensorErrors};
 
 use super::metrics::Truth;
-use crate::scenario::{Scenario, TruthMode};
+use crate::scenario::{NoisePath, Scenario, TruthMode};
 
 /// Where the samples come from: `lanes()` realisations side by side.
 pub(crate) trait Source {
@@ -176,6 +176,16 @@ struct Lane {
     /// in-run processes moved on).
     errors: [f64; 12],
     start: LaneStart,
+    /// Where the common noise path's readout is (unused per step).
+    readout: Readout,
+}
+
+/// How a lane's samples are drawn (`sensor.noise_path`).
+enum Sampler {
+    /// One sample per step.
+    PerStep(DiscreteImu),
+    /// The native stream averaged over each step.
+    Common(ResampledImu),
 }
 
 fn errors_of(s: &ImuState) -> [f64; 12] {
@@ -203,10 +213,12 @@ fn errors_of(s: &ImuState) -> [f64; 12] {
 /// normals — all drawn whatever the settings, so that the sample noise that
 /// follows is the same stream for `run`, `simulate` and every filter
 /// configuration — then per sample the IMU noise
-/// (`sins_imu::DiscreteImu::measure`).
+/// (`sins_imu::DiscreteImu::measure`), or with `sensor.noise_path =
+/// "common"` per native sample (`sins_imu::ResampledImu::measure`, the
+/// truth at the native intervals' midpoints), whatever `dt` is.
 pub(crate) struct Simulated<'a> {
     sc: &'a Scenario,
-    imu: DiscreteImu,
+    imu: Sampler,
     truth: TruthWalk<'a>,
     lanes: Vec<Lane>,
     z: Vec<[f64; 6]>,
@@ -249,12 +261,21 @@ impl<'a> Simulated<'a> {
                     errors: errors_of(&imu),
                     imu,
                     start,
+                    readout: Readout::default(),
                 }
             })
             .collect();
+        let imu = match sc.noise_path() {
+            NoisePath::PerStep => {
+                Sampler::PerStep(DiscreteImu::new(sc.sensor(), sc.dt()).expect("dt validated"))
+            }
+            NoisePath::Common { rate_hz } => Sampler::Common(
+                ResampledImu::new(sc.sensor(), rate_hz, sc.dt()).expect("rate and dt validated"),
+            ),
+        };
         Self {
             sc,
-            imu: DiscreteImu::new(sc.sensor(), sc.dt()).expect("dt validated"),
+            imu,
             truth,
             lanes,
             z: vec![[0.0; 6]; indices.len()],
@@ -294,7 +315,21 @@ impl Source for Simulated<'_> {
             if self.track_errors {
                 lane.errors = errors_of(&lane.imu);
             }
-            let y = self.imu.measure(&mut lane.imu, &tr.f, &tr.w, &mut lane.rng);
+            let y = match &self.imu {
+                Sampler::PerStep(imu) => imu.measure(&mut lane.imu, &tr.f, &tr.w, &mut lane.rng),
+                Sampler::Common(imu) => {
+                    let trajectory = self.sc.trajectory();
+                    imu.measure(
+                        &mut lane.readout,
+                        &mut lane.imu,
+                        |t| {
+                            let s = trajectory.sample(t);
+                            (s.f, s.w)
+                        },
+                        &mut lane.rng,
+                    )
+                }
+            };
             *z = [y.f.x, y.f.y, y.f.z, y.w.x, y.w.y, y.w.z];
         }
     }

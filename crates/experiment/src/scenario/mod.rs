@@ -48,6 +48,21 @@ pub enum TruthMode {
     SameDiscretisation,
 }
 
+/// How the sensor's noise reaches the filter's steps (`sensor.noise_path`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NoisePath {
+    /// One sample per filter step: white noise of variance `N²/dt` (the
+    /// paper's model; a new draw for every `dt`).
+    PerStep,
+    /// The sensor simulated at `rate_hz` and averaged over each filter step
+    /// ([`sins_imu::ResampledImu`]): every `dt` sees the same physical
+    /// noise for a seed.
+    Common {
+        /// The native rate, Hz.
+        rate_hz: f64,
+    },
+}
+
 /// The filter part of a validated scenario.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct FilterSettings {
@@ -246,6 +261,7 @@ pub struct Scenario {
     trajectory: Trajectory,
     truth: TruthMode,
     sensor: ImuModel,
+    noise_path: NoisePath,
     filter: FilterSettings,
     earth: Option<EarthSettings>,
     warnings: Vec<String>,
@@ -305,13 +321,13 @@ impl Scenario {
         let mut p = Problems(Vec::new());
         let (dt, steps) = validate::timing(&spec, &mut p);
         let (trajectory, truth) = validate::trajectory(&spec, &mut p);
-        let (full_sensor, terms) = validate::sensor(&spec, &mut p);
-        let sensor = full_sensor.as_ref().map(|m| m.restricted(terms));
-        let mut warnings = Vec::new();
         let wgs84 = matches!(
             spec.earth.model,
             raw::Choice::Known(raw::EarthModelName::Wgs84)
         );
+        let (full_sensor, terms, noise_path) = validate::sensor(&spec, wgs84, &mut p);
+        let sensor = full_sensor.as_ref().map(|m| m.restricted(terms));
+        let mut warnings = Vec::new();
         let filter = validate::filter(&spec, sensor.as_ref(), wgs84, &mut p, &mut warnings);
         let earth = validate::earth(
             &spec,
@@ -335,6 +351,7 @@ impl Scenario {
                 trajectory,
                 truth,
                 sensor,
+                noise_path,
                 filter,
                 earth,
                 warnings,
@@ -448,6 +465,12 @@ impl Scenario {
     #[must_use]
     pub fn sensor(&self) -> &ImuModel {
         &self.sensor
+    }
+
+    /// How the sensor's noise reaches the filter's steps.
+    #[must_use]
+    pub fn noise_path(&self) -> NoisePath {
+        self.noise_path
     }
 
     /// Which filter.

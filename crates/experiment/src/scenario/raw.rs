@@ -481,6 +481,18 @@ pub enum ErrorsName {
     All,
 }
 
+/// How the sensor's samples are drawn for the filter's steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoisePathName {
+    /// One sample per filter step, white noise of variance `N²/dt` (the
+    /// paper's model).
+    PerStep,
+    /// The sensor simulated at `common_rate_hz` and averaged over each
+    /// filter step: one physical noise for every `dt`.
+    Common,
+}
+
 /// The simulated sensor.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -489,6 +501,12 @@ pub struct SensorChoice {
     pub preset: String,
     /// `ideal`, `real` or `all`.
     pub errors: Choice<ErrorsName>,
+    /// `per_step` or `common`.
+    pub noise_path: Choice<NoisePathName>,
+    /// The rate of the common noise path, Hz (absent: the sensor file's
+    /// `sample_rate_hz`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub common_rate_hz: Option<f64>,
     /// Accelerometer figures over the preset's.
     pub accel: BTreeMap<String, Figure>,
     /// Gyro figures over the preset's.

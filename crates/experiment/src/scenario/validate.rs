@@ -20,12 +20,12 @@ use sins_strapdown::trajectory::earth::{MotionStart, Oscillation, Profile, Profi
 
 use super::raw::{
     Choice, EarthModelName, ErrorsName, FilterSpec, ImplementationName, ImuOutputName,
-    InitialErrorName, IntegratorName, KindName, LimitsSpec, RepeatsName, ScenarioSpec, SegmentSpec,
-    SensorStartName, SigmaSpec, StartName, TruthName, VerticalName,
+    InitialErrorName, IntegratorName, KindName, LimitsSpec, NoisePathName, RepeatsName,
+    ScenarioSpec, SegmentSpec, SensorStartName, SigmaSpec, StartName, TruthName, VerticalName,
 };
 use super::{
     AidedFilter, AidedStart, AidingSettings, Constraints, EarthSettings, FilterSettings,
-    GnssSettings, LogSettings, Nhc, Still, TruthMode,
+    GnssSettings, LogSettings, Nhc, NoisePath, Still, TruthMode,
 };
 use crate::error::Problem;
 
@@ -310,7 +310,11 @@ pub(super) fn trajectory(spec: &ScenarioSpec, p: &mut Problems) -> (Option<Traje
 
 /// The simulated sensor with every figure (for range warnings), the error
 /// terms chosen, and the sensor restricted to them.
-pub(super) fn sensor(spec: &ScenarioSpec, p: &mut Problems) -> (Option<ImuModel>, ErrorTerms) {
+pub(super) fn sensor(
+    spec: &ScenarioSpec,
+    wgs84: bool,
+    p: &mut Problems,
+) -> (Option<ImuModel>, ErrorTerms, NoisePath) {
     let s = &spec.sensor;
     let terms = match p.choice("sensor.errors", &s.errors, ErrorsName::Ideal) {
         ErrorsName::Ideal => ErrorTerms::NOISE_ONLY,
@@ -329,7 +333,7 @@ pub(super) fn sensor(spec: &ScenarioSpec, p: &mut Problems) -> (Option<ImuModel>
                     "sensor.preset",
                     format!("the sensor file `{}`: {e}", s.preset),
                 );
-                return (None, terms);
+                return (None, terms, NoisePath::PerStep);
             }
         }
     } else {
@@ -343,7 +347,7 @@ pub(super) fn sensor(spec: &ScenarioSpec, p: &mut Problems) -> (Option<ImuModel>
                     presets::names().collect::<Vec<_>>().join(", ")
                 ),
             );
-            return (None, terms);
+            return (None, terms, NoisePath::PerStep);
         };
         toml::from_str(text).expect("presets parse (tested)")
     };
@@ -352,14 +356,61 @@ pub(super) fn sensor(spec: &ScenarioSpec, p: &mut Problems) -> (Option<ImuModel>
         gyro: s.gyro.clone(),
         ..SensorSpec::default()
     };
+    let path = noise_path(spec, base.sample_rate_hz, wgs84, p);
     match base.overlay(&top).and_then(|m| m.to_model()) {
-        Ok(m) => (Some(m), terms),
+        Ok(m) => (Some(m), terms, path),
         Err(errs) => {
             for e in errs {
                 p.push(&format!("sensor.{}", e.key), e.message);
             }
-            (None, terms)
+            (None, terms, path)
         }
+    }
+}
+
+/// `sensor.noise_path` and its rate (`sensor.common_rate_hz`, else the
+/// sensor file's `sample_rate_hz`).
+fn noise_path(
+    spec: &ScenarioSpec,
+    file_rate: Option<f64>,
+    wgs84: bool,
+    p: &mut Problems,
+) -> NoisePath {
+    let s = &spec.sensor;
+    let name = p.choice("sensor.noise_path", &s.noise_path, NoisePathName::PerStep);
+    if let Some(r) = s.common_rate_hz
+        && !(r.is_finite() && r > 0.0)
+    {
+        p.push(
+            "sensor.common_rate_hz",
+            format!("must be finite and > 0 Hz, got {r}"),
+        );
+        return NoisePath::PerStep;
+    }
+    match name {
+        NoisePathName::PerStep => NoisePath::PerStep,
+        NoisePathName::Common if wgs84 => {
+            p.push(
+                "sensor.noise_path",
+                "\"common\" is for paper mode; Earth mode simulates the sensor at dt_s (set \
+                 noise_path = \"per_step\", or dt_s to the sensor's own interval)",
+            );
+            NoisePath::PerStep
+        }
+        NoisePathName::Common => match s.common_rate_hz.or(file_rate) {
+            Some(rate_hz) => NoisePath::Common { rate_hz },
+            None => {
+                p.push(
+                    "sensor.common_rate_hz",
+                    format!(
+                        "noise_path = \"common\" needs a rate: the sensor `{}` gives no \
+                         sample_rate_hz; set sensor.common_rate_hz",
+                        s.preset
+                    ),
+                );
+                NoisePath::PerStep
+            }
+        },
     }
 }
 
