@@ -393,6 +393,19 @@ fn put(dir: &mut output::ResultDir, name: &str, text: &str) -> Result<(), ExitCo
     })
 }
 
+/// Stages the sidecar `NAME.columns.json` of each paper-mode CSV text (the
+/// units and meanings of its columns).
+fn put_columns(dir: &mut output::ResultDir, files: &[(&str, &str)]) -> Result<(), ExitCode> {
+    for (name, text) in files {
+        let json = output::columns_json_of(name, text).map_err(|e| {
+            eprintln!("error: {e} (a bug: please report it)");
+            ExitCode::FAILURE
+        })?;
+        put(dir, &output::columns_file(name), &json)?;
+    }
+    Ok(())
+}
+
 /// Commits the staged result unless a stop was asked for meanwhile.
 fn commit(dir: output::ResultDir, out: &std::path::Path) -> Result<(), ExitCode> {
     if stop::requested() {
@@ -448,6 +461,7 @@ fn simulate_cmd(
     let mut dir = stage(out, output::kind::SIMULATE)?;
     put(&mut dir, "truth.csv", &truth)?;
     put(&mut dir, "imu.csv", &imu)?;
+    put_columns(&mut dir, &[("truth.csv", &truth), ("imu.csv", &imu)])?;
     put(&mut dir, "scenario.toml", &resolved(&sc, scenario))?;
     commit(dir, out)?;
     println!(
@@ -673,9 +687,12 @@ fn navigate_cmd(
     })?;
     let mut dir = stage(out, output::kind::NAVIGATE)?;
     put(&mut dir, "nav.csv", &nav.nav)?;
+    let mut files = vec![("nav.csv", nav.nav.as_str())];
     if let Some(e) = &nav.errors {
         put(&mut dir, "errors.csv", e)?;
+        files.push(("errors.csv", e));
     }
+    put_columns(&mut dir, &files)?;
     put(&mut dir, "scenario.toml", &resolved(&sc, scenario))?;
     commit(dir, out)?;
     if let Some((step, reason)) = nav.failure {

@@ -70,6 +70,65 @@ fn run_writes_the_summary_and_the_rms_table() {
             .starts_with("t,rms_pos,rms_pos_x,rms_pos_y,rms_pos_z,rms_vel,rms_att_deg,nees_pos")
     );
     assert_eq!(lines.count(), 101);
+    check_rms_columns(&d.join("o"));
+}
+
+/// `rms.csv`'s per-axis columns add up to its 3-D ones (velocity RMS², the
+/// σ's variances), a level trajectory heading north has its attitude
+/// errors small in every axis, and `rms.columns.json` names every column
+/// with a unit, in the file's order.
+fn check_rms_columns(dir: &Path) {
+    let rms = std::fs::read_to_string(dir.join("rms.csv")).unwrap();
+    let mut lines = rms.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let columns: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("rms.columns.json")).unwrap())
+            .unwrap();
+    let listed: Vec<&str> = columns
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            assert!(c["unit"].is_string() && c["meaning"].is_string(), "{c}");
+            c["name"].as_str().unwrap()
+        })
+        .collect();
+    assert_eq!(header, listed);
+    let at = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let last: Vec<f64> = lines
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap_or(f64::NAN))
+        .collect();
+    let sq = |n: &str| last[at(n)].powi(2);
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+    assert!(
+        rel(
+            sq("rms_vel_x") + sq("rms_vel_y") + sq("rms_vel_z"),
+            sq("rms_vel")
+        ) < 1e-12
+    );
+    assert!(
+        rel(
+            sq("sigma_pos_x") + sq("sigma_pos_y") + sq("sigma_pos_z"),
+            sq("sigma_pos")
+        ) < 1e-12
+    );
+    assert!(
+        rel(
+            sq("sigma_vel_x") + sq("sigma_vel_y") + sq("sigma_vel_z"),
+            sq("sigma_vel")
+        ) < 1e-12
+    );
+    // Small attitude errors: each Euler error within the attitude-error
+    // angle's RMS, and the three together that angle (to first order).
+    let att = last[at("rms_att_deg")];
+    let euler = sq("rms_roll_deg") + sq("rms_pitch_deg") + sq("rms_yaw_deg");
+    assert!(
+        att > 0.0 && rel(euler.sqrt(), att) < 0.05,
+        "{euler} vs {att}²"
+    );
 }
 
 #[test]
@@ -270,7 +329,10 @@ fn simulate_then_navigate_without_a_filter_has_the_closed_form_error() {
         .unwrap();
     assert!(n.status.success(), "{}", String::from_utf8_lossy(&n.stderr));
     let (eh, errors) = read_csv(&o.join("errors.csv"));
-    assert_eq!(eh.join(","), "t,ex,ey,ez,evx,evy,evz,eatt_deg");
+    assert_eq!(
+        eh.join(","),
+        "t,ex,ey,ez,evx,evy,evz,eatt_deg,eroll_deg,epitch_deg,eyaw_deg"
+    );
     assert_eq!(errors.len(), 501);
     let (ex, eatt) = (col(&eh, "ex"), col(&eh, "eatt_deg"));
     for r in &errors {
@@ -287,9 +349,24 @@ fn simulate_then_navigate_without_a_filter_has_the_closed_form_error() {
     let (nh, nav) = read_csv(&o.join("nav.csv"));
     assert_eq!(
         nh.join(","),
-        "t,x,y,z,vx,vy,vz,q0,q1,q2,q3,sx,sy,sz,svx,svy,svz"
+        "t,x,y,z,vx,vy,vz,q0,q1,q2,q3,sx,sy,sz,svx,svy,svz,roll_deg,pitch_deg,yaw_deg"
     );
     assert_eq!(nav[0][0], 0.0);
+    // Every column of every file has its unit in the file's sidecar.
+    for f in ["nav", "errors", "truth", "imu"] {
+        let (header, _) = read_csv(&o.join(format!("{f}.csv")));
+        let cols: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(o.join(format!("{f}.columns.json"))).unwrap(),
+        )
+        .unwrap();
+        let names: Vec<&str> = cols
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, header, "{f}");
+    }
 }
 
 #[test]
@@ -975,14 +1052,28 @@ fn a_result_is_committed_whole_and_a_failed_commit_keeps_the_previous_one() {
     let second = std::fs::read(out.join("rms.csv")).unwrap();
     assert_ne!(first, second, "seed 2 differs from seed 1");
     assert_eq!(entries(&d), ["r", "s.toml"]);
-    assert_eq!(entries(&out), ["rms.csv", "scenario.toml", "summary.json"]);
+    assert_eq!(
+        entries(&out),
+        [
+            "rms.columns.json",
+            "rms.csv",
+            "scenario.toml",
+            "summary.json"
+        ]
+    );
     // A file of the user's own makes it a file-by-file commit that keeps it.
     write(&out, "notes.txt", "mine");
     assert!(run_into(&sc, &out, "1").status.success());
     assert_eq!(std::fs::read(out.join("rms.csv")).unwrap(), first);
     assert_eq!(
         entries(&out),
-        ["notes.txt", "rms.csv", "scenario.toml", "summary.json"]
+        [
+            "notes.txt",
+            "rms.columns.json",
+            "rms.csv",
+            "scenario.toml",
+            "summary.json"
+        ]
     );
     // A directory where a result file goes: refused before anything moves.
     std::fs::remove_file(out.join("summary.json")).unwrap();
@@ -997,7 +1088,13 @@ fn a_result_is_committed_whole_and_a_failed_commit_keeps_the_previous_one() {
     assert_eq!(std::fs::read(out.join("rms.csv")).unwrap(), first);
     assert_eq!(
         entries(&out),
-        ["notes.txt", "rms.csv", "scenario.toml", "summary.json"]
+        [
+            "notes.txt",
+            "rms.columns.json",
+            "rms.csv",
+            "scenario.toml",
+            "summary.json"
+        ]
     );
     // A file where the directory goes.
     let o = run_into(&sc, &d.join("s.toml"), "1");
@@ -1182,7 +1279,15 @@ fn plot_draws_a_run_as_png_and_svg() {
     }
     // The figures belong to the result: the next run still commits whole.
     assert!(run_into(&sc, &out, "2").status.success());
-    assert_eq!(entries(&out), ["rms.csv", "scenario.toml", "summary.json"]);
+    assert_eq!(
+        entries(&out),
+        [
+            "rms.columns.json",
+            "rms.csv",
+            "scenario.toml",
+            "summary.json"
+        ]
+    );
     // Without a filter there is no NEES figure.
     let free = write(
         &d,
@@ -1363,10 +1468,13 @@ fn another_commands_files_are_kept_when_a_result_lands_beside_them() {
     assert_eq!(
         entries(&out),
         [
+            "imu.columns.json",
             "imu.csv",
+            "rms.columns.json",
             "rms.csv",
             "scenario.toml",
             "summary.json",
+            "truth.columns.json",
             "truth.csv"
         ]
     );
@@ -1410,4 +1518,57 @@ fn the_resolved_scenario_of_a_log_run_reruns_from_another_directory() {
         std::fs::read(a.join("nav.csv")).unwrap(),
         std::fs::read(b.join("nav.csv")).unwrap()
     );
+}
+
+/// The 28-state filter's `nav.csv` carries its sensor-error estimates,
+/// named as in `truth.csv`: started at the realisation's own errors
+/// (`initial_sensor_errors = "true"`), its first row is the truth's.
+#[test]
+fn navigate_writes_the_sensor_error_estimates_of_28_states() {
+    let d = tmp("nav28");
+    let sc = write(
+        &d,
+        "s.toml",
+        "duration_s = 0.5\n[sensor]\nerrors = \"real\"\n[sensor.gyro]\nbias_sigma_dps = 0.015\n\
+         [sensor.accel]\nbias_sigma_mg = 0.5\n[filter]\nstates = 28\ninitial_sensor_errors = \"true\"\n",
+    );
+    let o = d.join("o");
+    let sim = sins()
+        .args([
+            "simulate",
+            sc.to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let n = sins()
+        .args([
+            "navigate",
+            sc.to_str().unwrap(),
+            "--imu",
+            o.join("imu.csv").to_str().unwrap(),
+            "--truth",
+            o.join("truth.csv").to_str().unwrap(),
+            "--out",
+            d.join("n").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(n.status.success(), "{}", String::from_utf8_lossy(&n.stderr));
+    let (th, truth) = read_csv(&o.join("truth.csv"));
+    let (nh, nav) = read_csv(&d.join("n/nav.csv"));
+    let names = [
+        "sax", "say", "saz", "swx", "swy", "swz", "bax", "bay", "baz", "bwx", "bwy", "bwz",
+    ];
+    assert!(nh.ends_with(&names.map(String::from)), "{nh:?}");
+    for name in names {
+        let (a, b) = (nav[0][col(&nh, name)], truth[0][col(&th, name)]);
+        assert!(b != 0.0 && a == b, "{name}: {a} vs {b}");
+    }
 }

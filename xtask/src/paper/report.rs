@@ -42,6 +42,8 @@ pub fn fill(template: &str, values: &BTreeMap<&str, String>) -> Result<String> {
 pub fn f3(v: f64) -> String {
     if v.abs() >= 100.0 {
         format!("{v:.1}")
+    } else if v.abs() >= 10.0 {
+        format!("{v:.2}")
     } else if v.abs() >= 1.0 {
         format!("{v:.3}")
     } else {
@@ -83,10 +85,10 @@ fn side_by_side(m: &Manifest, runs: &Runs, results: &Value, threads: usize) -> S
         );
         let _ = writeln!(
             w,
-            "| run time of {} realisations, dt = {dt} s (ours: {threads} threads, analytic truth), s | {ptime} (50 runs) | {:.3} | {:.4} |",
+            "| run time of {} realisations, dt = {dt} s (ours: {threads} threads, analytic truth), s | {ptime} (50 runs) | {:.3} | {:.4} (per realisation) |",
             a.mc.runs,
             a.mc.filter_wall_s,
-            a.mc.filter_wall_s / ptime
+            (a.mc.filter_wall_s / a.mc.runs as f64) / (ptime / 50.0)
         );
     }
     w
@@ -268,7 +270,7 @@ fn paper_fit_rows(m: &Manifest, runs: &Runs) -> String {
         );
     }
     let pts = small_rows(m, runs, |r| r.get("paper_fit_common").final_rms());
-    let paper: Vec<(f64, f64)> = paper_small(m);
+    let paper: Vec<(f64, f64)> = paper_small(m, runs);
     let _ = writeln!(
         w,
         "| table: spread of the rows with dt ≤ 10 ms, % (common path) | {:.2} | {:.2} | {} |",
@@ -292,14 +294,10 @@ fn paper_row(m: &Manifest, dt: f64) -> Option<[f64; 3]> {
         .find(|r| (r[0] - dt).abs() < 1e-12)
 }
 
-/// The paper's `(dt, RMS)` for dt ≤ 10 ms (all its rows, whatever ran).
-fn paper_small(m: &Manifest) -> Vec<(f64, f64)> {
-    m.paper
-        .table
-        .iter()
-        .filter(|r| r[0] <= 0.01 + 1e-12)
-        .map(|r| (r[0], r[1]))
-        .collect()
+/// The paper's `(dt, RMS)` for dt ≤ 10 ms, on the rows this run ran (so
+/// that spreads and fits compare like with like in `--quick`).
+fn paper_small(m: &Manifest, runs: &Runs) -> Vec<(f64, f64)> {
+    small_rows(m, runs, |r| m.paper.table[r.index][1])
 }
 
 /// The name a choice has in the scenario file.
@@ -344,9 +342,15 @@ fn consistency(m: &Manifest, runs: &Runs) -> String {
          peaks at {pk:.1} at t = {pt:.1} s with analytic truth and ends at {last_nees:.2}. The early excess is the paper \
          integrator's position bias (−½·a·t·dt, 0.1 m per second of flight at dt = 0.01 s), which the filter does not \
          model and which dominates while the noise-driven error is still small: with the truth made by the same \
-         discretisation the NEES never exceeds {sk:.2} and ends at {same_last:.2}. The filter is otherwise consistent, \
-         slightly pessimistic (below the lower bound at the end).\n\n",
-        fig1.mc.runs
+         discretisation the NEES never exceeds {sk:.2} and ends at {same_last:.2}{}.\n\n",
+        fig1.mc.runs,
+        if last_nees < blo {
+            "; at the end it is below the lower bound: the filter is pessimistic there"
+        } else if last_nees > bhi {
+            "; at the end it is above the upper bound: the filter is optimistic there"
+        } else {
+            "; at the end it is inside the bounds"
+        }
     )
 }
 
@@ -362,7 +366,7 @@ fn choices(runs: &Runs) -> String {
         ("trajectory", "start at rest at the origin, level, heading north; 20 m/s² north for 60 s; no rotation".to_owned()),
         ("frames, gravity", "flat non-rotating NED frame, g = [0, 0, 9.80665] m/s²".to_owned()),
         ("noise figures", format!("the ADIS16354 preset (crates/imu/presets/adis16354.toml): gyro {:.3} °/s/√Hz, confirmed against the ADIS16350/55 data sheet (shared gyro); accelerometer {:.2} mg/√Hz, the ADIS1635x-family value, unconfirmed", sg.noise_density().x.to_degrees(), sa.noise_density().x / 9.80665e-3)),
-        ("biases and scale factors of the real sensor", format!("drawn per realisation: gyro scale factor N(0, {:.3} %) (the data sheet's ±1 % limit read as 3σ), accelerometer scale factor N(0, {:.3} %) (unconfirmed ±1 % as 1σ), gyro bias N(0, {:.3} °/s), accelerometer bias N(0, {:.2} mg) (in-run bias stability as the turn-on spread; the data sheet gives no initial-bias figure)", 100.0 * sgm.gyro().scale_factor_sigma().x, 100.0 * sgm.accel().scale_factor_sigma().x, sgm.gyro().bias_sigma().x.to_degrees(), sgm.accel().bias_sigma().x / 9.80665e-3)),
+        ("biases and scale factors of the real sensor", format!("drawn per realisation: gyro scale factor N(0, {:.3} %) (the data sheet's ±1 % limit read as 3σ), accelerometer scale factor N(0, {:.3} %) (unconfirmed ±1 % as 1σ), gyro bias N(0, {:.3} °/s), accelerometer bias N(0, {:.2} mg) (in-run bias stability as the turn-on spread — the gyro's from the data sheet, the accelerometer's unconfirmed; the data sheet gives no initial-bias figure)", 100.0 * sgm.gyro().scale_factor_sigma().x, 100.0 * sgm.accel().scale_factor_sigma().x, sgm.gyro().bias_sigma().x.to_degrees(), sgm.accel().bias_sigma().x / 9.80665e-3)),
         ("noise path", "per step (one sample of variance N²/dt per filter step), as the paper's model; the table is also given on the common noise path (the sensor at its 819.2 Hz, averaged over each step)".to_owned()),
         ("process noise", format!("spectral densities q_a = {} (m/s²)²/s, q_ω = {} (rad/s)²/s, q_q = {}, zero for r, V and the sensor errors", pn.a, pn.w, pn.q)),
         ("P₀", format!("σ_r = {} m, σ_V = {} m/s, σ_q = {}, σ_a = {} m/s², σ_ω = {} rad/s; sensor errors: their drawn spreads (prior mean) or a calibration residual (calibrated)", is.position_m, is.velocity_mps, is.quaternion, is.specific_force_mps2, is.rate_rad_s)),
@@ -440,7 +444,11 @@ pub fn report(
     let speedups: Vec<f64> = runs
         .table
         .iter()
-        .map(|r| m.paper.table[r.index][2] / r.get("analytic").mc.filter_wall_s)
+        .map(|r| {
+            // The paper's time is for 50 realisations; ours for this run's.
+            let a = r.get("analytic");
+            m.paper.table[r.index][2] / (a.mc.filter_wall_s * 50.0 / a.mc.runs as f64)
+        })
         .collect();
     let num = |k: &str| results[k].as_f64().unwrap_or(f64::NAN);
     let mut v: BTreeMap<&str, String> = BTreeMap::new();
@@ -546,7 +554,7 @@ fn insert_rate_table(v: &mut BTreeMap<&str, String>, m: &Manifest, runs: &Runs, 
         let (lo, hi) = band(fig1);
         format!("{}–{}", f3(lo), f3(hi))
     });
-    let paper = paper_small(m);
+    let paper = paper_small(m, runs);
     let (n50, n500) = (
         first.get("analytic").mc.runs,
         first.get("analytic_500").mc.runs,
@@ -566,6 +574,8 @@ fn insert_rate_table(v: &mut BTreeMap<&str, String>, m: &Manifest, runs: &Runs, 
             )
         })
         .collect();
+    v.insert("spread_50", format!("{:.2}", spread_pct(&small[0].1)));
+    v.insert("spread_500", format!("{:.2}", spread_pct(&small[1].1)));
     let mut spreads = vec![format!("paper {:.2} %", spread_pct(&paper))];
     spreads.extend(
         small
@@ -578,7 +588,11 @@ fn insert_rate_table(v: &mut BTreeMap<&str, String>, m: &Manifest, runs: &Runs, 
         .iter()
         .map(|r| (m.paper.table[r.index][0], r.get("common_500").final_rms()))
         .collect();
-    let paper_all: Vec<(f64, f64)> = m.paper.table.iter().map(|r| (r[0], r[1])).collect();
+    let paper_all: Vec<(f64, f64)> = runs
+        .table
+        .iter()
+        .map(|r| (m.paper.table[r.index][0], m.paper.table[r.index][1]))
+        .collect();
     let fits = [
         fit_text("over dt ≤ 10 ms, the paper", &paper),
         fit_text(&format!("ours, common path, {n500} runs,"), &small[3].1),

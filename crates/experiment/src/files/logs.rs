@@ -29,8 +29,24 @@ pub const NAV_COLUMNS: [&str; 17] = [
     "t", "x", "y", "z", "vx", "vy", "vz", "q0", "q1", "q2", "q3", "sx", "sy", "sz", "svx", "svy",
     "svz",
 ];
+/// Columns of `nav.csv` after [`NAV_COLUMNS`]: the attitude as roll,
+/// pitch, yaw (Z-Y-X Euler angles of `Q_b^E`), degrees; then, for 28
+/// states, the sensor-error estimates named as in [`SENSOR_ERROR_COLUMNS`].
+pub const EULER_COLUMNS: [&str; 3] = ["roll_deg", "pitch_deg", "yaw_deg"];
 /// Columns of `errors.csv`.
-pub const ERROR_COLUMNS: [&str; 8] = ["t", "ex", "ey", "ez", "evx", "evy", "evz", "eatt_deg"];
+pub const ERROR_COLUMNS: [&str; 11] = [
+    "t",
+    "ex",
+    "ey",
+    "ez",
+    "evx",
+    "evy",
+    "evz",
+    "eatt_deg",
+    "eroll_deg",
+    "epitch_deg",
+    "eyaw_deg",
+];
 
 /// `simulate`: realisation `index` of the scenario — the truth at
 /// `t_0 … t_N` with the realisation's sensor errors, and the sensor output
@@ -158,11 +174,9 @@ impl Source for LogSource<'_> {
         let r = self.rows[k as usize - 1];
         self.t = r[0];
         self.z[0].copy_from_slice(&r[1..7]);
-        self.now = self.truth.map(|tr| Truth {
-            nav: tr.nav[k as usize],
-            f: Vector3::zeros(),
-            w: Vector3::zeros(),
-        });
+        self.now = self
+            .truth
+            .map(|tr| Truth::new(tr.nav[k as usize], Vector3::zeros(), Vector3::zeros()));
     }
     fn time(&self) -> f64 {
         self.t
@@ -193,6 +207,11 @@ impl Sink<LogSource<'_>, dyn PaperBatch> for NavRows {
         for i in 0..6 {
             row.push(est.cov.map_or(f64::NAN, |p| p[(i, i)].sqrt()));
         }
+        let euler = crate::monte_carlo::metrics::euler(&e.q);
+        row.extend([euler.roll, euler.pitch, euler.yaw].map(f64::to_degrees));
+        if let Some(s) = batch.sensor_estimate(lane) {
+            row.extend(s);
+        }
         self.nav.push(row);
         if self.with_truth {
             let tn = match (k, s.truth()) {
@@ -211,6 +230,11 @@ impl Sink<LogSource<'_>, dyn PaperBatch> for NavRows {
                 ev.z,
                 error_angle(&e.q, &tn.q).to_degrees(),
             ]);
+            let d = crate::monte_carlo::metrics::euler_err_deg(
+                &euler,
+                &crate::monte_carlo::metrics::euler(&tn.q),
+            );
+            self.errors.last_mut().expect("pushed").extend(d);
         }
     }
 }
@@ -332,8 +356,13 @@ pub fn navigate(
         rest.len() as u64,
         1,
     );
+    let mut header: Vec<&str> = NAV_COLUMNS.to_vec();
+    header.extend(EULER_COLUMNS);
+    if batch.sensor_estimate(0).is_some() {
+        header.extend(SENSOR_ERROR_COLUMNS);
+    }
     Ok(Navigation {
-        nav: to_csv(&NAV_COLUMNS, rows.nav),
+        nav: to_csv(&header, rows.nav),
         errors: truth.as_ref().map(|_| to_csv(&ERROR_COLUMNS, rows.errors)),
         failure: batch.failure(0).map(|e| (e.step(), e.to_string())),
     })

@@ -33,6 +33,7 @@ pub mod kind {
     /// `sins run` (with the figures of `sins plot`).
     pub const RUN: &[&str] = &[
         "rms.csv",
+        "rms.columns.json",
         "summary.json",
         "scenario.toml",
         "rms.png",
@@ -41,11 +42,20 @@ pub mod kind {
         "nees.svg",
     ];
     /// `sins simulate`.
-    pub const SIMULATE: &[&str] = &["truth.csv", "imu.csv", "gnss.csv", "scenario.toml"];
+    pub const SIMULATE: &[&str] = &[
+        "truth.csv",
+        "truth.columns.json",
+        "imu.csv",
+        "imu.columns.json",
+        "gnss.csv",
+        "scenario.toml",
+    ];
     /// `sins navigate`.
     pub const NAVIGATE: &[&str] = &[
         "nav.csv",
+        "nav.columns.json",
         "errors.csv",
+        "errors.columns.json",
         "forward.csv",
         "outages.csv",
         "updates.csv",
@@ -134,6 +144,10 @@ pub fn summary_json(sc: &Scenario, mc: &MonteCarlo) -> serde_json::Value {
             "nees_position_velocity": num(last.nees_pos_vel),
             "rms_position_ci95_m": [num(last.rms_pos_ci95.0), num(last.rms_pos_ci95.1)],
             "sigma_position_m": num(last.sigma_pos),
+            "sigma_position_axis_m": last.sigma_pos_axis.map(num),
+            "rms_velocity_axis_mps": last.rms_vel_axis.map(num),
+            "sigma_velocity_mps": num(last.sigma_vel),
+            "rms_roll_pitch_yaw_deg": last.rms_euler_deg.map(num),
             "nees_position_bounds_95": [num(mc.nees_pos_bounds.0), num(mc.nees_pos_bounds.1)],
         },
         "timing": {
@@ -165,36 +179,242 @@ fn csv_num(v: f64) -> String {
     }
 }
 
-/// `rms.csv`: `t,rms_pos,rms_pos_x,rms_pos_y,rms_pos_z,rms_vel,rms_att_deg,nees_pos`
-/// then the extra columns `nees_pos_vel`, `rms_pos_lo95`, `rms_pos_hi95`
-/// (the 95 % band of `rms_pos`) and `sigma_pos` (the filter's mean
-/// position σ). Numbers round-trip f64.
+/// One column of a CSV this crate writes: its name, unit and meaning (for
+/// the header and the `columns.json` beside it).
+#[derive(Clone, Copy, Debug)]
+pub struct Column {
+    /// The header's name.
+    pub name: &'static str,
+    /// SI unit (`"1"`: dimensionless).
+    pub unit: &'static str,
+    /// What it is.
+    pub meaning: &'static str,
+}
+
+const fn col(name: &'static str, unit: &'static str, meaning: &'static str) -> Column {
+    Column {
+        name,
+        unit,
+        meaning,
+    }
+}
+
+/// The columns of `rms.csv`, in order. The first twelve are those of
+/// earlier versions, in their order; later ones are appended.
+pub const RMS_COLUMNS: [Column; 25] = [
+    col("t", "s", "time"),
+    col("rms_pos", "m", "3-D position RMS over the realisations"),
+    col("rms_pos_x", "m", "position RMS, x (north)"),
+    col("rms_pos_y", "m", "position RMS, y (east)"),
+    col("rms_pos_z", "m", "position RMS, z (down)"),
+    col("rms_vel", "m/s", "3-D velocity RMS"),
+    col(
+        "rms_att_deg",
+        "deg",
+        "RMS of the attitude-error angle (the angle of the relative rotation)",
+    ),
+    col(
+        "nees_pos",
+        "1",
+        "average position NEES, 3 dof (empty without a filter)",
+    ),
+    col(
+        "nees_pos_vel",
+        "1",
+        "average position-and-velocity NEES, 6 dof",
+    ),
+    col(
+        "rms_pos_lo95",
+        "m",
+        "lower end of the 95 % confidence band of rms_pos",
+    ),
+    col(
+        "rms_pos_hi95",
+        "m",
+        "upper end of the 95 % confidence band of rms_pos",
+    ),
+    col(
+        "sigma_pos",
+        "m",
+        "the filter's mean 3-D position sigma, sqrt(mean trace P_rr)",
+    ),
+    col("rms_vel_x", "m/s", "velocity RMS, x (north)"),
+    col("rms_vel_y", "m/s", "velocity RMS, y (east)"),
+    col("rms_vel_z", "m/s", "velocity RMS, z (down)"),
+    col(
+        "rms_roll_deg",
+        "deg",
+        "RMS of the roll error (Z-Y-X Euler angles of Q_b^E, wrapped to ±180°)",
+    ),
+    col("rms_pitch_deg", "deg", "RMS of the pitch error"),
+    col("rms_yaw_deg", "deg", "RMS of the yaw (heading) error"),
+    col(
+        "sigma_pos_x",
+        "m",
+        "the filter's mean position sigma, x, sqrt(mean P_xx)",
+    ),
+    col("sigma_pos_y", "m", "the filter's mean position sigma, y"),
+    col("sigma_pos_z", "m", "the filter's mean position sigma, z"),
+    col(
+        "sigma_vel",
+        "m/s",
+        "the filter's mean 3-D velocity sigma, sqrt(mean trace P_VV)",
+    ),
+    col("sigma_vel_x", "m/s", "the filter's mean velocity sigma, x"),
+    col("sigma_vel_y", "m/s", "the filter's mean velocity sigma, y"),
+    col("sigma_vel_z", "m/s", "the filter's mean velocity sigma, z"),
+];
+
+/// A row of `rms.csv`, in the order of [`RMS_COLUMNS`].
+fn rms_values(r: &crate::Row) -> [f64; 25] {
+    [
+        r.t,
+        r.rms_pos,
+        r.rms_pos_axis[0],
+        r.rms_pos_axis[1],
+        r.rms_pos_axis[2],
+        r.rms_vel,
+        r.rms_att_deg,
+        r.nees_pos,
+        r.nees_pos_vel,
+        r.rms_pos_ci95.0,
+        r.rms_pos_ci95.1,
+        r.sigma_pos,
+        r.rms_vel_axis[0],
+        r.rms_vel_axis[1],
+        r.rms_vel_axis[2],
+        r.rms_euler_deg[0],
+        r.rms_euler_deg[1],
+        r.rms_euler_deg[2],
+        r.sigma_pos_axis[0],
+        r.sigma_pos_axis[1],
+        r.sigma_pos_axis[2],
+        r.sigma_vel,
+        r.sigma_vel_axis[0],
+        r.sigma_vel_axis[1],
+        r.sigma_vel_axis[2],
+    ]
+}
+
+/// `rms.csv`: a header of [`RMS_COLUMNS`]' names, then a row per recorded
+/// step; an empty cell is a value that does not exist (a NEES or σ without
+/// a filter). Numbers round-trip f64.
 #[must_use]
 pub fn rms_csv(mc: &MonteCarlo) -> String {
-    let mut s = String::from(
-        "t,rms_pos,rms_pos_x,rms_pos_y,rms_pos_z,rms_vel,rms_att_deg,nees_pos,nees_pos_vel,\
-         rms_pos_lo95,rms_pos_hi95,sigma_pos\n",
-    );
+    let names: Vec<&str> = RMS_COLUMNS.iter().map(|c| c.name).collect();
+    let mut s = names.join(",");
+    s.push('\n');
     for r in &mc.rows {
-        let cols = [
-            r.t,
-            r.rms_pos,
-            r.rms_pos_axis[0],
-            r.rms_pos_axis[1],
-            r.rms_pos_axis[2],
-            r.rms_vel,
-            r.rms_att_deg,
-            r.nees_pos,
-            r.nees_pos_vel,
-            r.rms_pos_ci95.0,
-            r.rms_pos_ci95.1,
-            r.sigma_pos,
-        ];
-        let line: Vec<String> = cols.iter().map(|v| csv_num(*v)).collect();
+        let line: Vec<String> = rms_values(r).iter().map(|v| csv_num(*v)).collect();
         s.push_str(&line.join(","));
         s.push('\n');
     }
     s
+}
+
+/// The columns of paper mode's `simulate` and `navigate` files
+/// (`truth.csv`, `imu.csv`, `nav.csv`, `errors.csv`), by name; frame `E`
+/// is the flat NED navigation frame, `b` the body.
+pub const LOG_COLUMNS: [Column; 48] = [
+    col("t", "s", "time"),
+    col("x", "m", "position in E, north"),
+    col("y", "m", "position in E, east"),
+    col("z", "m", "position in E, down"),
+    col("vx", "m/s", "velocity in E, north"),
+    col("vy", "m/s", "velocity in E, east"),
+    col("vz", "m/s", "velocity in E, down"),
+    col("q0", "1", "attitude quaternion Q_b^E, scalar part"),
+    col("q1", "1", "attitude quaternion Q_b^E, x"),
+    col("q2", "1", "attitude quaternion Q_b^E, y"),
+    col("q3", "1", "attitude quaternion Q_b^E, z"),
+    col(
+        "fx",
+        "m/s^2",
+        "specific force in b, x (true in truth.csv, measured in imu.csv)",
+    ),
+    col("fy", "m/s^2", "specific force in b, y"),
+    col("fz", "m/s^2", "specific force in b, z"),
+    col(
+        "wx",
+        "rad/s",
+        "body rate in b, x (true in truth.csv, measured in imu.csv)",
+    ),
+    col("wy", "rad/s", "body rate in b, y"),
+    col("wz", "rad/s", "body rate in b, z"),
+    col(
+        "sax",
+        "1",
+        "accelerometer scale-factor error, x (the realisation's in truth.csv, the filter's estimate in nav.csv)",
+    ),
+    col("say", "1", "accelerometer scale-factor error, y"),
+    col("saz", "1", "accelerometer scale-factor error, z"),
+    col("swx", "1", "gyro scale-factor error, x"),
+    col("swy", "1", "gyro scale-factor error, y"),
+    col("swz", "1", "gyro scale-factor error, z"),
+    col("bax", "m/s^2", "accelerometer bias, x"),
+    col("bay", "m/s^2", "accelerometer bias, y"),
+    col("baz", "m/s^2", "accelerometer bias, z"),
+    col("bwx", "rad/s", "gyro bias, x"),
+    col("bwy", "rad/s", "gyro bias, y"),
+    col("bwz", "rad/s", "gyro bias, z"),
+    col("sx", "m", "the filter's position sigma, north"),
+    col("sy", "m", "the filter's position sigma, east"),
+    col("sz", "m", "the filter's position sigma, down"),
+    col("svx", "m/s", "the filter's velocity sigma, north"),
+    col("svy", "m/s", "the filter's velocity sigma, east"),
+    col("svz", "m/s", "the filter's velocity sigma, down"),
+    col("roll_deg", "deg", "roll of Q_b^E (Z-Y-X Euler angles)"),
+    col("pitch_deg", "deg", "pitch of Q_b^E"),
+    col("yaw_deg", "deg", "yaw (heading) of Q_b^E"),
+    col("ex", "m", "position error (estimate − truth), north"),
+    col("ey", "m", "position error, east"),
+    col("ez", "m", "position error, down"),
+    col("evx", "m/s", "velocity error, north"),
+    col("evy", "m/s", "velocity error, east"),
+    col("evz", "m/s", "velocity error, down"),
+    col(
+        "eatt_deg",
+        "deg",
+        "attitude-error angle (the angle of the relative rotation)",
+    ),
+    col("eroll_deg", "deg", "roll error, wrapped to ±180°"),
+    col("epitch_deg", "deg", "pitch error"),
+    col("eyaw_deg", "deg", "yaw error, wrapped to ±180°"),
+];
+
+/// The sidecar of a CSV (`rms.csv` → `rms.columns.json`).
+#[must_use]
+pub fn columns_file(csv: &str) -> String {
+    format!("{}.columns.json", csv.strip_suffix(".csv").unwrap_or(csv))
+}
+
+/// The sidecar of a CSV text: its header's columns with the unit and
+/// meaning [`LOG_COLUMNS`] gives them; an error names a column it does not
+/// know.
+pub fn columns_json_of(file: &str, text: &str) -> Result<String, String> {
+    let header = text.lines().next().unwrap_or("");
+    let cols = header
+        .split(',')
+        .map(|name| {
+            LOG_COLUMNS
+                .iter()
+                .find(|c| c.name == name)
+                .copied()
+                .ok_or_else(|| format!("{file}: column `{name}` has no unit on record"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(columns_json(&cols))
+}
+
+/// A CSV's sidecar `NAME.columns.json`: its columns in order, each with
+/// `name`, `unit` (SI; `1` dimensionless) and `meaning`.
+#[must_use]
+pub fn columns_json(cols: &[Column]) -> String {
+    let list: Vec<serde_json::Value> = cols
+        .iter()
+        .map(|c| json!({ "name": c.name, "unit": c.unit, "meaning": c.meaning }))
+        .collect();
+    serde_json::to_string_pretty(&list).expect("JSON serialises") + "\n"
 }
 
 /// Stages `rms.csv`, then `summary.json` (last: in a file-by-file commit
@@ -202,5 +422,9 @@ pub fn rms_csv(mc: &MonteCarlo) -> String {
 pub fn write_run(dir: &mut ResultDir, sc: &Scenario, mc: &MonteCarlo) -> Result<(), RunError> {
     let summary = serde_json::to_string_pretty(&summary_json(sc, mc)).expect("JSON serialises");
     dir.put("rms.csv", rms_csv(mc).as_bytes())?;
+    dir.put(
+        &columns_file("rms.csv"),
+        columns_json(&RMS_COLUMNS).as_bytes(),
+    )?;
     dir.put("summary.json", (summary + "\n").as_bytes())
 }

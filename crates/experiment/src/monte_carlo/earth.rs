@@ -13,7 +13,7 @@ use sins_strapdown::mechanization::wgs84::{EarthNav, Increment, Mechanization};
 use sins_strapdown::trajectory::earth::Profile;
 use sins_strapdown::trajectory::earth::{EarthSample, EarthTruth};
 
-use super::metrics::Metrics;
+use super::metrics::{Metrics, euler_err_deg_sq};
 use super::walk::{Source, Stepper, realisation_rng};
 use crate::scenario::{EarthSettings, Scenario};
 
@@ -34,6 +34,10 @@ pub fn earth_metrics(est: &EarthNav, truth: &EarthNav) -> Metrics {
         nees_pos_vel: f64::NAN,
         pos_err_sq_sq: er.norm_squared().powi(2),
         pos_var: f64::NAN,
+        vel_err_sq_axis: [ev.x * ev.x, ev.y * ev.y, ev.z * ev.z],
+        euler_err_deg_sq: euler_err_deg_sq(&est.euler(), &truth.euler()),
+        pos_var_axis: [f64::NAN; 3],
+        vel_var_axis: [f64::NAN; 3],
     }
 }
 

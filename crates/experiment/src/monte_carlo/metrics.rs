@@ -1,8 +1,8 @@
 //! What one recorded step of one realisation contributes to the
 //! statistics, and the observer hooks that see it.
 
-use nalgebra::{SVector, Vector3};
-use sins_attitude::error_angle;
+use nalgebra::{SVector, UnitQuaternion, Vector3};
+use sins_attitude::{EulerAngles, error_angle};
 use sins_strapdown::NavState;
 use sins_strapdown::paper::Estimate;
 use sins_ukf::consistency::nees_nested;
@@ -16,6 +16,22 @@ pub struct Truth {
     pub f: Vector3<f64>,
     /// True body rate, rad/s.
     pub w: Vector3<f64>,
+    /// The attitude's roll, pitch, yaw (computed once per sample, shared by
+    /// every realisation's metrics).
+    pub euler: EulerAngles,
+}
+
+impl Truth {
+    /// The truth with its Euler angles.
+    #[must_use]
+    pub fn new(nav: NavState, f: Vector3<f64>, w: Vector3<f64>) -> Self {
+        Self {
+            euler: euler(&nav.q),
+            nav,
+            f,
+            w,
+        }
+    }
 }
 
 /// The squared errors and NEES of one estimate against the truth; summed
@@ -38,6 +54,46 @@ pub struct Metrics {
     /// The filter's position variance, trace of the position block of `P`,
     /// m² (NaN without a filter): summed, the filter's mean σ beside the RMS.
     pub pos_var: f64,
+    /// Squared velocity error per axis, (m/s)².
+    pub vel_err_sq_axis: [f64; 3],
+    /// Squared errors of roll, pitch and yaw (Z-Y-X Euler angles of `Q_b^E`,
+    /// each difference wrapped to ±180°), deg².
+    pub euler_err_deg_sq: [f64; 3],
+    /// The filter's position variance per axis (the diagonal of `P_rr`), m².
+    pub pos_var_axis: [f64; 3],
+    /// The filter's velocity variance per axis (the diagonal of `P_VV`),
+    /// (m/s)².
+    pub vel_var_axis: [f64; 3],
+}
+
+/// The squared roll, pitch and yaw errors of `est` against `truth`, each
+/// difference wrapped to ±180°, deg².
+#[must_use]
+pub fn euler_err_deg_sq(est: &EulerAngles, truth: &EulerAngles) -> [f64; 3] {
+    euler_err_deg(est, truth).map(|x| x * x)
+}
+
+/// The roll, pitch and yaw errors of `est` against `truth`, each wrapped
+/// to ±180°, degrees.
+#[must_use]
+pub fn euler_err_deg(est: &EulerAngles, truth: &EulerAngles) -> [f64; 3] {
+    [
+        est.roll - truth.roll,
+        est.pitch - truth.pitch,
+        est.yaw - truth.yaw,
+    ]
+    .map(|x| wrap_deg(x.to_degrees()))
+}
+
+/// Euler angles of a (not necessarily unit) quaternion.
+pub(crate) fn euler(q: &nalgebra::Quaternion<f64>) -> EulerAngles {
+    EulerAngles::from_quaternion(&UnitQuaternion::new_normalize(*q))
+}
+
+/// `a − b` wrapped to (−180°, 180°].
+fn wrap_deg(d: f64) -> f64 {
+    let w = d.rem_euclid(360.0);
+    if w > 180.0 { w - 360.0 } else { w }
 }
 
 impl Metrics {
@@ -45,13 +101,20 @@ impl Metrics {
     /// and of position with velocity (6 dof) from one Cholesky factor of
     /// the 6 × 6 covariance.
     #[must_use]
-    pub fn of(est: &Estimate, truth: &NavState) -> Self {
+    pub fn of(est: &Estimate, truth_state: &Truth) -> Self {
+        let truth = &truth_state.nav;
         let er = est.nav.r - truth.r;
         let ev = est.nav.v - truth.v;
         let pos_var = est
             .cov
             .as_ref()
             .map_or(f64::NAN, |p| p[(0, 0)] + p[(1, 1)] + p[(2, 2)]);
+        let diag = |k: usize| {
+            est.cov.as_ref().map_or([f64::NAN; 3], |p| {
+                [p[(k, k)], p[(k + 1, k + 1)], p[(k + 2, k + 2)]]
+            })
+        };
+        let euler_err_deg_sq = euler_err_deg_sq(&euler(&est.nav.q), &truth_state.euler);
         let (nees_pos, nees_pos_vel) = match &est.cov {
             Some(p) => {
                 let e6 = SVector::<f64, 6>::new(er.x, er.y, er.z, ev.x, ev.y, ev.z);
@@ -68,11 +131,15 @@ impl Metrics {
             nees_pos_vel,
             pos_err_sq_sq: er.norm_squared().powi(2),
             pos_var,
+            vel_err_sq_axis: [ev.x * ev.x, ev.y * ev.y, ev.z * ev.z],
+            euler_err_deg_sq,
+            pos_var_axis: diag(0),
+            vel_var_axis: diag(3),
         }
     }
 
     /// The number of fields.
-    pub const FIELDS: usize = 9;
+    pub const FIELDS: usize = 21;
 
     /// The fields in declaration order (what a shard record stores).
     #[must_use]
@@ -88,6 +155,18 @@ impl Metrics {
             self.nees_pos_vel,
             self.pos_err_sq_sq,
             self.pos_var,
+            self.vel_err_sq_axis[0],
+            self.vel_err_sq_axis[1],
+            self.vel_err_sq_axis[2],
+            self.euler_err_deg_sq[0],
+            self.euler_err_deg_sq[1],
+            self.euler_err_deg_sq[2],
+            self.pos_var_axis[0],
+            self.pos_var_axis[1],
+            self.pos_var_axis[2],
+            self.vel_var_axis[0],
+            self.vel_var_axis[1],
+            self.vel_var_axis[2],
         ]
     }
 
@@ -102,6 +181,10 @@ impl Metrics {
             nees_pos_vel: v[6],
             pos_err_sq_sq: v[7],
             pos_var: v[8],
+            vel_err_sq_axis: [v[9], v[10], v[11]],
+            euler_err_deg_sq: [v[12], v[13], v[14]],
+            pos_var_axis: [v[15], v[16], v[17]],
+            vel_var_axis: [v[18], v[19], v[20]],
         }
     }
 
@@ -117,6 +200,16 @@ impl Metrics {
         self.nees_pos_vel += o.nees_pos_vel;
         self.pos_err_sq_sq += o.pos_err_sq_sq;
         self.pos_var += o.pos_var;
+        for (a, b) in [
+            (&mut self.vel_err_sq_axis, o.vel_err_sq_axis),
+            (&mut self.euler_err_deg_sq, o.euler_err_deg_sq),
+            (&mut self.pos_var_axis, o.pos_var_axis),
+            (&mut self.vel_var_axis, o.vel_var_axis),
+        ] {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += y;
+            }
+        }
     }
 }
 
@@ -151,3 +244,23 @@ pub trait Observer: Sync {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Silent;
 impl Observer for Silent {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_errors_wrap_across_north() {
+        assert_eq!(wrap_deg(350.0), -10.0);
+        assert_eq!(wrap_deg(-190.0), 170.0);
+        assert_eq!(wrap_deg(180.0), 180.0);
+        let deg = f64::to_radians;
+        let e = euler_err_deg_sq(
+            &EulerAngles::new(deg(179.0), deg(1.0), deg(-2.0)),
+            &EulerAngles::new(deg(-179.0), deg(0.5), deg(-2.0)),
+        );
+        for (got, want) in e.iter().zip([0.0, 0.25, 4.0]) {
+            assert!((got - want).abs() < 1e-9, "{e:?}");
+        }
+    }
+}

@@ -16,7 +16,7 @@
 //! repeat their numbers exactly).
 
 pub(crate) mod earth;
-mod metrics;
+pub(crate) mod metrics;
 pub mod shard;
 mod walk;
 
@@ -86,6 +86,16 @@ pub struct Row {
     /// The filter's mean position σ, `√(mean trace P_rr)`, m: what the
     /// filter claims beside `rms_pos`. NaN without a filter.
     pub sigma_pos: f64,
+    /// Per-axis velocity RMS, m/s.
+    pub rms_vel_axis: [f64; 3],
+    /// RMS of the roll, pitch and yaw errors, degrees.
+    pub rms_euler_deg: [f64; 3],
+    /// The filter's mean position σ per axis, `√(mean P_rr,ii)`, m.
+    pub sigma_pos_axis: [f64; 3],
+    /// The filter's mean velocity σ, `√(mean trace P_VV)`, m/s.
+    pub sigma_vel: f64,
+    /// The filter's mean velocity σ per axis, m/s.
+    pub sigma_vel_axis: [f64; 3],
 }
 
 impl Row {
@@ -101,6 +111,11 @@ impl Row {
             nees_pos_vel: s.nees_pos_vel / m,
             rms_pos_ci95: ci95(x + y + z, s.pos_err_sq_sq, m),
             sigma_pos: (s.pos_var / m).sqrt(),
+            rms_vel_axis: s.vel_err_sq_axis.map(|v| (v / m).sqrt()),
+            rms_euler_deg: s.euler_err_deg_sq.map(|v| (v / m).sqrt()),
+            sigma_pos_axis: s.pos_var_axis.map(|v| (v / m).sqrt()),
+            sigma_vel: (s.vel_var_axis.iter().sum::<f64>() / m).sqrt(),
+            sigma_vel_axis: s.vel_var_axis.map(|v| (v / m).sqrt()),
         }
     }
 }
@@ -346,7 +361,7 @@ impl<S: Source<Truth = Truth>> Sink<S, dyn PaperBatch> for GroupSink<'_> {
             return;
         }
         let truth = source.truth().expect("a simulated source knows the truth");
-        let m = Metrics::of(&batch.estimate(lane), &truth.nav);
+        let m = Metrics::of(&batch.estimate(lane), truth);
         self.sums[(k / self.decimation) as usize].add(&m);
         if let Some(o) = self.observer {
             o.step(&StepRecord {

@@ -125,15 +125,15 @@ impl<'a> TruthWalk<'a> {
         let s0 = sc.trajectory().sample(0.0);
         Self {
             sc,
-            now: Truth {
-                nav: NavState {
+            now: Truth::new(
+                NavState {
                     r: s0.r,
                     v: s0.v,
                     q: s0.q.into_inner(),
                 },
-                f: s0.f,
-                w: s0.w,
-            },
+                s0.f,
+                s0.w,
+            ),
         }
     }
 
@@ -160,11 +160,7 @@ impl<'a> TruthWalk<'a> {
                 sc.dt(),
             ),
         };
-        self.now = Truth {
-            nav,
-            f: s.f,
-            w: s.w,
-        };
+        self.now = Truth::new(nav, s.f, s.w);
     }
 }
 

@@ -53,7 +53,7 @@ use crate::files::output::write_atomic;
 use crate::scenario::Scenario;
 
 /// The format named in `shard.json`.
-pub const FORMAT: &str = "sins-shard/2";
+pub const FORMAT: &str = "sins-shard/3";
 
 /// Shard `index` of `count` (`index < count`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -155,6 +155,10 @@ mod tests {
                 nees_pos_vel: f64::from_bits(0x7ff8_0000_dead_beef),
                 pos_err_sq_sq: 1e300,
                 pos_var: f64::NEG_INFINITY,
+                vel_err_sq_axis: [1.5, -2.5, f64::MIN_POSITIVE],
+                euler_err_deg_sq: [f64::EPSILON, 3.0, f64::from(i) * 0.1],
+                pos_var_axis: [f64::NAN, 0.0, 1e-12],
+                vel_var_axis: [7.0, f64::from(-i), 2e200],
             })
             .collect();
         let g = GroupSums {

@@ -151,6 +151,15 @@ impl<const N: usize> PaperBatch for FastBatch<N> {
         }
     }
 
+    fn sensor_estimate(&self, lane: usize) -> Option<[f64; 12]> {
+        let tail = |x: &[f64]| (x.len() == 28).then(|| std::array::from_fn(|i| x[16 + i]));
+        match self.locate(lane) {
+            (Chunk::One(f), j) => tail(f.state(j).as_slice()),
+            (Chunk::Four(f), j) => tail(f.state(j).as_slice()),
+            (Chunk::Eight(f), j) => tail(f.state(j).as_slice()),
+        }
+    }
+
     fn failure(&self, lane: usize) -> Option<&FilterError> {
         self.failures[lane].as_ref()
     }

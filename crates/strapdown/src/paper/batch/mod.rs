@@ -158,6 +158,13 @@ pub trait PaperBatch: Send {
     /// Lane `lane`'s current estimate.
     fn estimate(&self, lane: usize) -> Estimate;
 
+    /// Lane `lane`'s estimates of the sensor errors, `s_a, s_ω, b_a, b_ω`
+    /// (the 28-state filter's states 16..28); `None` for 16 states or
+    /// plain strapdown.
+    fn sensor_estimate(&self, _lane: usize) -> Option<[f64; 12]> {
+        None
+    }
+
     /// Why lane `lane` failed, if it did (the step is in the error).
     fn failure(&self, lane: usize) -> Option<&FilterError>;
 }

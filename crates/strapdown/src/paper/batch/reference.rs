@@ -74,6 +74,12 @@ where
         failed
     }
 
+    fn sensor_estimate(&self, lane: usize) -> Option<[f64; 12]> {
+        let f = self.filters[lane].as_ref()?;
+        let x = f.state();
+        (N == 28).then(|| std::array::from_fn(|i| x[16 + i]))
+    }
+
     fn estimate(&self, lane: usize) -> Estimate {
         match &self.filters[lane] {
             Some(f) => Estimate {
