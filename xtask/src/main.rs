@@ -20,7 +20,7 @@ Tasks:
       only when a number or the report's text changed (timings aside) or
       with --force, so that a rerun leaves the tree clean.
       --quick: fewer realisations and rates (about 9 s on two cores; the
-               whole run about 110 s).
+               whole run about two minutes).
       --check: rerun the quick version and fail if the committed
                docs/reproduction/quick/results.json is stale.
   real-data [--out DIR] [--check] [--force]

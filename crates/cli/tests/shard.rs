@@ -290,8 +290,18 @@ fn a_shard_directory_is_refused_to_another_shard_or_a_foreign_directory() {
     }
 }
 
-const LONG: &str =
-    "name = \"resume\"\nduration_s = 4.0\nruns = 19200\nseed = 3\n[sensor]\nerrors = \"real\"\n";
+/// Realisations of the long job: several seconds for shard 1/2 on one
+/// thread in either build (the debug build's binary is about 40 times
+/// slower, so it runs fewer; the kills below must land inside the run).
+const LONG_RUNS: u64 = if cfg!(debug_assertions) { 960 } else { 19200 };
+/// Groups of 8 in shard 1/2 of the long job.
+const LONG_GROUPS: u64 = LONG_RUNS / 8 / 2;
+
+fn long() -> String {
+    format!(
+        "name = \"resume\"\nduration_s = 4.0\nruns = {LONG_RUNS}\nseed = 3\n[sensor]\nerrors = \"real\"\n"
+    )
+}
 
 fn shard_cmd(sc: &Path, out: &Path) -> Command {
     let mut c = sins();
@@ -313,9 +323,9 @@ fn shard_cmd(sc: &Path, out: &Path) -> Command {
 fn a_killed_shard_resumes_to_the_same_bytes() {
     let d = tmp("resume");
     let sc = d.join("s.toml");
-    // 1200 groups in this shard, several seconds on one thread: the kills
-    // land before the first checkpoint (at 1 s) and after it.
-    std::fs::write(&sc, LONG).unwrap();
+    // LONG_GROUPS groups in this shard, several seconds on one thread: the
+    // kills land before the first checkpoint (at 1 s) and after it.
+    std::fs::write(&sc, long()).unwrap();
     let clean = d.join("clean");
     assert!(shard_cmd(&sc, &clean).status().unwrap().success());
     let want = std::fs::read(clean.join("groups.bin")).unwrap();
@@ -345,7 +355,7 @@ fn a_killed_shard_resumes_to_the_same_bytes() {
                 .unwrap()
                 .parse()
                 .unwrap();
-            if n > 0 && n < 1200 {
+            if n > 0 && n < LONG_GROUPS {
                 resumed_inside += 1;
             }
         }
@@ -371,7 +381,7 @@ fn a_killed_shard_resumes_to_the_same_bytes() {
 fn sigterm_keeps_the_progress_and_a_second_process_is_locked_out() {
     let d = tmp("term");
     let sc = d.join("s.toml");
-    std::fs::write(&sc, LONG).unwrap();
+    std::fs::write(&sc, long()).unwrap();
     let o = d.join("o");
     let mut child = shard_cmd(&sc, &o).spawn().unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1500));
@@ -393,7 +403,7 @@ fn sigterm_keeps_the_progress_and_a_second_process_is_locked_out() {
     let cp: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(o.join("checkpoint.json")).unwrap()).unwrap();
     let done = cp["groups_done"].as_u64().unwrap();
-    assert!(done > 0 && done < 1200, "{cp}");
+    assert!(done > 0 && done < LONG_GROUPS, "{cp}");
     let out = shard_cmd(&sc, &o).output().unwrap();
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains(&format!("resumed after {done}")));

@@ -37,7 +37,7 @@ pub use error::{Problem, RunError, ScenarioError};
 pub use files::{logs, output, table};
 pub use monte_carlo::shard::{Merged, Shard, ShardOptions, ShardOutcome, merge, run_shard};
 pub use monte_carlo::{
-    Consistency, Divergence, Metrics, MonteCarlo, Observer, Row, RunOptions, Silent, StepRecord,
-    implementation, realisation_rng, run,
+    Consistency, Divergence, FinalPercentiles, Metrics, MonteCarlo, Observer, Row, RunOptions,
+    Silent, StepRecord, implementation, realisation_rng, run,
 };
 pub use scenario::{EarthSettings, GnssSettings, NoisePath, Overrides, Scenario, TruthMode};

@@ -392,7 +392,7 @@ fn sensitivity(m: &Manifest, runs: &Runs) -> String {
         let _ = writeln!(
             w,
             "| {label} | {} | {:.2} |",
-            f3(e.final_rms()),
+            with_band(e),
             e.final_rms() / base
         );
     };

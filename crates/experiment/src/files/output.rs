@@ -148,6 +148,10 @@ pub fn summary_json(sc: &Scenario, mc: &MonteCarlo) -> serde_json::Value {
             "rms_velocity_axis_mps": last.rms_vel_axis.map(num),
             "sigma_velocity_mps": num(last.sigma_vel),
             "rms_roll_pitch_yaw_deg": last.rms_euler_deg.map(num),
+            "cep50_m": num(mc.final_percentiles.cep50),
+            "cep95_m": num(mc.final_percentiles.cep95),
+            "sep50_m": num(mc.final_percentiles.sep50),
+            "sep95_m": num(mc.final_percentiles.sep95),
             "nees_position_bounds_95": [num(mc.nees_pos_bounds.0), num(mc.nees_pos_bounds.1)],
         },
         "timing": {

@@ -153,6 +153,37 @@ pub struct MonteCarlo {
     pub nees_pos_bounds: (f64, f64),
     /// Which filter code ran: `"reference"` or `"fast-<isa>-x<lanes>"`.
     pub implementation: String,
+    /// Percentiles of the kept realisations' final position errors.
+    pub final_percentiles: FinalPercentiles,
+}
+
+/// Percentiles over the realisations of the final position error, m: the
+/// horizontal (north, east) radius — CEP50 and CEP95 — and the 3-D one
+/// (SEP50, SEP95). Each is the order statistic at rank ⌈p·M⌉ of the M kept
+/// realisations, read from a histogram with bins 0.1 % wide (the upper edge
+/// of its bin: at most 0.1 % above the exact value); NaN where a
+/// realisation's final error is not finite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FinalPercentiles {
+    /// Horizontal, 50 %.
+    pub cep50: f64,
+    /// Horizontal, 95 %.
+    pub cep95: f64,
+    /// 3-D, 50 %.
+    pub sep50: f64,
+    /// 3-D, 95 %.
+    pub sep95: f64,
+}
+
+impl FinalPercentiles {
+    fn of(h: &FinalHistogram) -> Self {
+        Self {
+            cep50: h.percentile(0, 0.5),
+            cep95: h.percentile(0, 0.95),
+            sep50: h.percentile(1, 0.5),
+            sep95: h.percentile(1, 0.95),
+        }
+    }
 }
 
 impl MonteCarlo {
@@ -282,6 +313,86 @@ pub(crate) struct GroupSums {
     pub(crate) sums: Vec<Metrics>,
     pub(crate) kept: u64,
     pub(crate) diverged: Vec<Divergence>,
+    /// The kept realisations' squared final position errors (horizontal,
+    /// 3-D), m², in index order (a group's own, at most one per lane).
+    pub(crate) finals: Vec<[f64; 2]>,
+    /// The histogram of every absorbed group's finals (a total's; fixed
+    /// size, so memory does not grow with the realisations).
+    pub(crate) hist: FinalHistogram,
+}
+
+/// Histograms of the final horizontal and 3-D position errors on
+/// logarithmic bins of ratio [`FinalHistogram::RATIO`] from
+/// [`FinalHistogram::LOW`] m (smaller errors in the first bin, larger than
+/// the last edge in the last): integer counts, so that they add up the same
+/// in any order and a merge of shards gives the unsplit run's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct FinalHistogram {
+    /// `2 × BINS` counts (horizontal, then 3-D), empty until the first add.
+    counts: Vec<u64>,
+    /// Finals that were not finite.
+    non_finite: u64,
+}
+
+impl FinalHistogram {
+    /// The first bin's upper edge, m.
+    pub(crate) const LOW: f64 = 1e-6;
+    /// The ratio of consecutive edges: a percentile is read to 0.1 %.
+    pub(crate) const RATIO: f64 = 1.001;
+    /// Bins per histogram: edges from 1 µm to above 10⁹ m.
+    const BINS: usize = 34_570;
+
+    fn bin(e: f64) -> usize {
+        if e <= Self::LOW {
+            0
+        } else {
+            ((e / Self::LOW).ln() / Self::RATIO.ln())
+                .ceil()
+                .min((Self::BINS - 1) as f64) as usize
+        }
+    }
+
+    /// The upper edge of bin `b`, m.
+    fn edge(b: usize) -> f64 {
+        Self::LOW * Self::RATIO.powi(b as i32)
+    }
+
+    pub(crate) fn add_all(&mut self, finals: &[[f64; 2]]) {
+        if self.counts.is_empty() && !finals.is_empty() {
+            self.counts = vec![0; 2 * Self::BINS];
+        }
+        for f in finals {
+            if !(f[0].is_finite() && f[1].is_finite()) {
+                self.non_finite += 1;
+                continue;
+            }
+            self.counts[Self::bin(f[0].sqrt())] += 1;
+            self.counts[Self::BINS + Self::bin(f[1].sqrt())] += 1;
+        }
+    }
+
+    /// The upper edge of the bin holding the order statistic of rank
+    /// ⌈p·M⌉ of histogram `k` (0 horizontal, 1 3-D); NaN when empty or when
+    /// a final was not finite.
+    fn percentile(&self, k: usize, p: f64) -> f64 {
+        let counts = match self.counts.get(k * Self::BINS..(k + 1) * Self::BINS) {
+            Some(c) if self.non_finite == 0 => c,
+            _ => return f64::NAN,
+        };
+        let m: u64 = counts.iter().sum();
+        if m == 0 {
+            return f64::NAN;
+        }
+        let rank = ((p * m as f64).ceil() as u64).clamp(1, m);
+        let mut seen = 0;
+        for (b, &c) in counts.iter().enumerate() {
+            seen += c;
+            if seen >= rank {
+                return Self::edge(b);
+            }
+        }
+        f64::NAN
+    }
 }
 
 impl GroupSums {
@@ -291,6 +402,8 @@ impl GroupSums {
             sums: vec![Metrics::default(); rows],
             kept: 0,
             diverged: Vec::new(),
+            finals: Vec::new(),
+            hist: FinalHistogram::default(),
         }
     }
 
@@ -302,6 +415,7 @@ impl GroupSums {
         }
         self.kept += s.kept;
         self.diverged.extend(s.diverged);
+        self.hist.add_all(&s.finals);
     }
 }
 
@@ -349,6 +463,8 @@ impl Reduction<'_> {
 /// excluded, in lane order, and shows them to the observer.
 struct GroupSink<'a> {
     sums: Vec<Metrics>,
+    /// Per lane, the squared errors at the last row ([`final_errors`]).
+    finals: Vec<[f64; 2]>,
     decimation: u64,
     indices: &'a [u64],
     excluded: &'a [bool],
@@ -362,7 +478,11 @@ impl<S: Source<Truth = Truth>> Sink<S, dyn PaperBatch> for GroupSink<'_> {
         }
         let truth = source.truth().expect("a simulated source knows the truth");
         let m = Metrics::of(&batch.estimate(lane), truth);
-        self.sums[(k / self.decimation) as usize].add(&m);
+        let row = (k / self.decimation) as usize;
+        self.sums[row].add(&m);
+        if row + 1 == self.sums.len() {
+            self.finals[lane] = final_errors(&m);
+        }
         if let Some(o) = self.observer {
             o.step(&StepRecord {
                 index: self.indices[lane],
@@ -394,6 +514,7 @@ fn run_group(
         }
         let mut sink = GroupSink {
             sums: vec![Metrics::default(); nrows],
+            finals: vec![[f64::NAN; 2]; indices.len()],
             decimation: sc.decimation(),
             indices,
             excluded: &excluded,
@@ -406,7 +527,7 @@ fn run_group(
             sc.steps(),
             sc.decimation(),
         );
-        let sums = sink.sums;
+        let (sums, lane_finals) = (sink.sums, sink.finals);
         let failed: Vec<bool> = (0..indices.len())
             .map(|j| batch.failure(j).is_some())
             .collect();
@@ -422,10 +543,18 @@ fn run_group(
                     })
                 })
                 .collect::<Vec<_>>();
+            let finals = lane_finals
+                .iter()
+                .zip(&excluded)
+                .filter(|(_, e)| !**e)
+                .map(|(f, _)| *f)
+                .collect();
             return Ok(GroupSums {
                 sums,
                 kept: (indices.len() - diverged.len()) as u64,
                 diverged,
+                finals,
+                hist: FinalHistogram::default(),
             });
         }
         excluded = failed;
@@ -436,6 +565,7 @@ fn run_group(
 /// The statistics sink of one Earth group (free inertial: nothing fails).
 struct EarthSink<'a> {
     sums: Vec<Metrics>,
+    finals: Vec<[f64; 2]>,
     decimation: u64,
     indices: &'a [u64],
     observer: Option<&'a dyn Observer>,
@@ -450,7 +580,11 @@ impl Sink<earth::EarthSimulated<'_>, earth::EarthBatch> for EarthSink<'_> {
         batch: &earth::EarthBatch,
     ) {
         let m = earth::earth_metrics(batch.nav(lane), &source.now().nav);
-        self.sums[(k / self.decimation) as usize].add(&m);
+        let row = (k / self.decimation) as usize;
+        self.sums[row].add(&m);
+        if row + 1 == self.sums.len() {
+            self.finals[lane] = final_errors(&m);
+        }
         if let Some(o) = self.observer {
             o.step(&StepRecord {
                 index: self.indices[lane],
@@ -474,6 +608,7 @@ fn run_earth_group(
     let mut batch = earth::EarthBatch::new(settings, sc.dt(), starts);
     let mut sink = EarthSink {
         sums: vec![Metrics::default(); (sc.steps() / sc.decimation() + 1) as usize],
+        finals: vec![[f64::NAN; 2]; indices.len()],
         decimation: sc.decimation(),
         indices,
         observer: observer.wants_steps().then_some(observer),
@@ -489,7 +624,16 @@ fn run_earth_group(
         sums: sink.sums,
         kept: indices.len() as u64,
         diverged: Vec::new(),
+        finals: sink.finals,
+        hist: FinalHistogram::default(),
     }
+}
+
+/// The squared horizontal (north, east) and 3-D position errors of one
+/// estimate, m².
+fn final_errors(m: &Metrics) -> [f64; 2] {
+    let [x, y, z] = m.pos_err_sq;
+    [x + y, x + y + z]
 }
 
 /// The Monte Carlo settings of a run: realisations, seed and threads
@@ -682,6 +826,7 @@ pub(crate) fn finish(
         filter_wall_s: timing.wall_s,
         nees_pos_bounds: consistency::nees_bounds(3, total.kept as usize, 0.95),
         implementation: timing.implementation,
+        final_percentiles: FinalPercentiles::of(&total.hist),
     })
 }
 
@@ -761,5 +906,47 @@ mod tests {
         }
         let coverage = f64::from(inside) / f64::from(trials);
         assert!((0.92..=0.97).contains(&coverage), "coverage {coverage}");
+    }
+}
+
+#[cfg(test)]
+mod percentile_tests {
+    use super::{FinalHistogram, FinalPercentiles};
+
+    fn of(finals: &[[f64; 2]]) -> FinalPercentiles {
+        let mut h = FinalHistogram::default();
+        h.add_all(finals);
+        FinalPercentiles::of(&h)
+    }
+
+    /// Ranks ⌈p·M⌉ of the errors (1 … 20 m: the 10th and 19th), each read
+    /// at most 0.1 % high; the order of adding does not matter.
+    #[test]
+    fn percentiles_are_the_order_statistics_to_a_tenth_of_a_percent() {
+        let finals: Vec<[f64; 2]> = (1..=20)
+            .rev()
+            .map(|i| {
+                let e = f64::from(i);
+                [e * e, 4.0 * e * e]
+            })
+            .collect();
+        let p = of(&finals);
+        let close = |got: f64, want: f64| got >= want * (1.0 - 1e-12) && got <= want * 1.001;
+        assert!(close(p.cep50, 10.0) && close(p.cep95, 19.0), "{p:?}");
+        assert!(close(p.sep50, 20.0) && close(p.sep95, 38.0), "{p:?}");
+        let mut reversed = finals.clone();
+        reversed.reverse();
+        assert_eq!(of(&reversed), p);
+        let mut split = FinalHistogram::default();
+        split.add_all(&finals[..7]);
+        split.add_all(&finals[7..]);
+        assert_eq!(FinalPercentiles::of(&split), p);
+        let one = of(&[[9.0, 16.0]]);
+        assert!(close(one.cep50, 3.0) && close(one.cep95, 3.0) && close(one.sep95, 4.0));
+        // Tiny and huge errors land in the end bins.
+        let ends = of(&[[0.0, 1e-30], [1e30, 1e30]]);
+        assert!(ends.cep50 <= 1e-6 && ends.cep95 > 1e9, "{ends:?}");
+        assert!(of(&[[f64::NAN, 1.0]]).cep50.is_nan());
+        assert!(of(&[]).sep50.is_nan());
     }
 }

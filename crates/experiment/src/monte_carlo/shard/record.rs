@@ -42,6 +42,10 @@ pub(super) fn encode(g: u64, s: &GroupSums, out: &mut Vec<u8>) {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
     }
+    // The kept realisations' final squared errors (horizontal, 3-D).
+    for x in s.finals.iter().flatten() {
+        out.extend_from_slice(&x.to_bits().to_le_bytes());
+    }
     let sum = fnv1a(out);
     out.extend_from_slice(&sum.to_le_bytes());
 }
@@ -128,6 +132,16 @@ impl<R: Read> Records<R> {
             };
             sums.push(Metrics::from_array(std::array::from_fn(f)));
         }
+        let mut finals = Vec::with_capacity(kept as usize);
+        for _ in 0..kept {
+            let b = self.take(16)?;
+            let f = |i: usize| {
+                f64::from_bits(u64::from_le_bytes(
+                    b[8 * i..8 * i + 8].try_into().expect("8 bytes"),
+                ))
+            };
+            finals.push([f(0), f(1)]);
+        }
         let expected = fnv1a(&self.buf);
         if self.u64()? != expected {
             return Err(bad(&self.path, "its checksum does not match"));
@@ -136,6 +150,8 @@ impl<R: Read> Records<R> {
             sums,
             kept,
             diverged,
+            finals,
+            hist: crate::monte_carlo::FinalHistogram::default(),
         })
     }
 }
@@ -176,6 +192,10 @@ mod tests {
                     reason: String::new(),
                 },
             ],
+            finals: (0..6)
+                .map(|i| [f64::from(i) * 0.5, if i == 3 { f64::NAN } else { 1e-200 }])
+                .collect(),
+            hist: crate::monte_carlo::FinalHistogram::default(),
         };
         let mut buf = Vec::new();
         encode(2, &g, &mut buf);
