@@ -285,7 +285,7 @@ fn paper_fit_rows(m: &Manifest, runs: &Runs) -> String {
     w
 }
 
-/// The paper's row for `dt`, if it ran.
+/// The paper's row for `dt`.
 fn paper_row(m: &Manifest, dt: f64) -> Option<[f64; 3]> {
     m.paper
         .table
@@ -492,12 +492,7 @@ pub fn report(
         let (mm, f1) = (runs.get("mismatch").final_rms(), fig1.final_rms());
         (mm * mm - f1 * f1).max(0.0).sqrt()
     };
-    let paper_fig1 = m
-        .paper
-        .table
-        .iter()
-        .find(|r| (r[0] - 0.01).abs() < 1e-12)
-        .map_or(f64::NAN, |r| r[1]);
+    let paper_fig1 = paper_row(m, 0.01).map_or(f64::NAN, |r| r[1]);
     let r = m.paper.mismatch_ratio;
     let theirs = paper_fig1 * (r * r - 1.0).max(0.0).sqrt();
     v.insert("sensor_effect", format!("{ours:.0}"));
@@ -640,7 +635,7 @@ fn insert_paper_fit(v: &mut BTreeMap<&str, String>, m: &Manifest, runs: &Runs) {
     let at_100 = runs
         .table
         .iter()
-        .find(|r| (m.paper.table[r.index][0] - 0.1).abs() < 1e-12)
+        .find(|r| paper_row(m, 0.1) == Some(m.paper.table[r.index]))
         .map_or("—".to_owned(), |r| f3(r.get("paper_fit").final_rms()));
     v.insert("pf_100", at_100);
 }
