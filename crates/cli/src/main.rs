@@ -396,8 +396,21 @@ fn put(dir: &mut output::ResultDir, name: &str, text: &str) -> Result<(), ExitCo
 /// Stages the sidecar `NAME.columns.json` of each paper-mode CSV text (the
 /// units and meanings of its columns).
 fn put_columns(dir: &mut output::ResultDir, files: &[(&str, &str)]) -> Result<(), ExitCode> {
+    put_sidecars(dir, files, output::columns_json_of)
+}
+
+/// The same for Earth-mode CSV texts ([`output::EARTH_COLUMNS`]).
+fn put_earth_columns(dir: &mut output::ResultDir, files: &[(&str, &str)]) -> Result<(), ExitCode> {
+    put_sidecars(dir, files, output::earth_columns_json_of)
+}
+
+fn put_sidecars(
+    dir: &mut output::ResultDir,
+    files: &[(&str, &str)],
+    of: fn(&str, &str) -> Result<String, String>,
+) -> Result<(), ExitCode> {
     for (name, text) in files {
-        let json = output::columns_json_of(name, text).map_err(|e| {
+        let json = of(name, text).map_err(|e| {
             eprintln!("error: {e} (a bug: please report it)");
             ExitCode::FAILURE
         })?;
@@ -439,9 +452,12 @@ fn simulate_cmd(
         let mut dir = stage(out, output::kind::SIMULATE)?;
         put(&mut dir, "truth.csv", &files.truth)?;
         put(&mut dir, "imu.csv", &files.imu)?;
+        let mut texts = vec![("truth.csv", files.truth.as_str()), ("imu.csv", &files.imu)];
         if let Some(g) = &files.gnss {
             put(&mut dir, "gnss.csv", g)?;
+            texts.push(("gnss.csv", g));
         }
+        put_earth_columns(&mut dir, &texts)?;
         put(&mut dir, "scenario.toml", &resolved(&sc, scenario))?;
         commit(dir, out)?;
         println!(
@@ -599,13 +615,19 @@ fn navigate_cmd(
                 eprintln!("warning: {w}");
             }
             let mut dir = stage(out, output::kind::NAVIGATE)?;
-            put(&mut dir, "nav.csv", &run.nav)?;
+            let mut texts = vec![
+                ("nav.csv", run.nav.as_str()),
+                ("outages.csv", &run.outages),
+                ("updates.csv", &run.updates),
+                ("states.csv", &run.states),
+            ];
             if let Some(f) = &run.forward {
-                put(&mut dir, "forward.csv", f)?;
+                texts.push(("forward.csv", f));
             }
-            put(&mut dir, "outages.csv", &run.outages)?;
-            put(&mut dir, "updates.csv", &run.updates)?;
-            put(&mut dir, "states.csv", &run.states)?;
+            for (name, text) in &texts {
+                put(&mut dir, name, text)?;
+            }
+            put_earth_columns(&mut dir, &texts)?;
             put(&mut dir, "scenario.toml", &resolved(&sc, scenario))?;
             put(&mut dir, "summary.json", &run.summary_json())?;
             commit(dir, out)?;
@@ -662,6 +684,10 @@ fn navigate_cmd(
         let mut dir = stage(out, output::kind::NAVIGATE)?;
         put(&mut dir, "nav.csv", &run.nav)?;
         put(&mut dir, "errors.csv", &run.errors)?;
+        put_earth_columns(
+            &mut dir,
+            &[("nav.csv", &run.nav), ("errors.csv", &run.errors)],
+        )?;
         put(&mut dir, "scenario.toml", &resolved(&sc, scenario))?;
         commit(dir, out)?;
         println!(
@@ -974,12 +1000,15 @@ fn plot_cmd(dir: &std::path::Path, out: &std::path::Path) -> Result<(), ExitCode
                 ))
             })
     };
-    let summary: serde_json::Value = std::fs::read_to_string(dir.join("summary.json"))
+    // The summary gives the title and the NEES bounds; a directory without
+    // a readable one (an older sins, a copied rms.csv) is still plotted.
+    let summary = std::fs::read_to_string(dir.join("summary.json"))
         .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or(serde_json::Value::Null);
-    let name = summary["scenario"].as_str().unwrap_or("run").to_owned();
-    let runs = summary["runs"].as_u64().unwrap_or(0);
+        .and_then(|t| sins_experiment::files::summary::RunSummary::from_json(&t).ok());
+    let name = summary
+        .as_ref()
+        .map_or_else(|| "run".to_owned(), |s| s.scenario.clone());
+    let runs = summary.as_ref().map_or(0, |s| s.runs);
     let t = col("t")?;
     let pts = |y: &[f64]| t.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
     let chart = |title: String, y_label: &str, series: Vec<Series>| Chart {
@@ -1014,22 +1043,22 @@ fn plot_cmd(dir: &std::path::Path, out: &std::path::Path) -> Result<(), ExitCode
     if let Some(sigma) = optional("sigma_pos") {
         position.push(Series::line("3-D, the filter's σ", pts(sigma), COLORS[4]));
     }
+    let mut velocity = vec![Series::line("3-D", pts(col("rms_vel")?), COLORS[0])];
+    if let Some(sigma) = optional("sigma_vel") {
+        velocity.push(Series::line("3-D, the filter's σ", pts(sigma), COLORS[4]));
+    }
+    let mut attitude = vec![Series::line("angle", pts(col("rms_att_deg")?), COLORS[3])];
+    if let Some(sigma) = optional("sigma_att_deg") {
+        attitude.push(Series::line("the filter's σ", pts(sigma), COLORS[4]));
+    }
     let rms = [
         chart(
             format!("{name}: position RMS over {runs} realisations"),
             "m",
             position,
         ),
-        chart(
-            "velocity RMS".into(),
-            "m/s",
-            vec![Series::line("3-D", pts(col("rms_vel")?), COLORS[0])],
-        ),
-        chart(
-            "attitude-error RMS".into(),
-            "deg",
-            vec![Series::line("angle", pts(col("rms_att_deg")?), COLORS[3])],
-        ),
+        chart("velocity RMS".into(), "m/s", velocity),
+        chart("attitude-error RMS".into(), "deg", attitude),
     ];
     sins_plot::register_font().map_err(|e| bad(e.to_string()))?;
     let fail = |e: sins_plot::PlotError| {
@@ -1040,9 +1069,14 @@ fn plot_cmd(dir: &std::path::Path, out: &std::path::Path) -> Result<(), ExitCode
     let nees = col("nees_pos")?;
     let mut written = vec!["rms.png", "rms.svg"];
     if nees.iter().any(|v| v.is_finite()) {
-        let pair = |v: &serde_json::Value| v[0].as_f64().zip(v[1].as_f64());
-        let b95 = pair(&summary["final"]["nees_position_bounds_95"]);
-        let b999 = pair(&summary["consistency"]["nees_position_band_999"]);
+        let finite = |[a, b]: [f64; 2]| (a.is_finite() && b.is_finite()).then_some((a, b));
+        let b95 = summary
+            .as_ref()
+            .and_then(|s| finite(s.last.nees_position_bounds_95));
+        let b999 = summary
+            .as_ref()
+            .and_then(|s| s.consistency.as_ref())
+            .and_then(|c| finite(c.nees_position_band_999));
         let mut series = vec![Series::line("average position NEES", pts(nees), COLORS[0])];
         if let Some((lo, hi)) = b95 {
             let flat = |v: f64| vec![(t[0], v), (t[t.len() - 1], v)];

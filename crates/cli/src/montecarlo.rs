@@ -7,7 +7,8 @@ use std::process::ExitCode;
 use indicatif::{ProgressBar, ProgressStyle};
 use sins_experiment::sweep::{Sweep, value_text};
 use sins_experiment::{
-    MonteCarlo, RunError, RunOptions, Scenario, Shard, ShardOptions, merge, output, run, run_shard,
+    MonteCarlo, RunError, RunOptions, Scenario, Shard, ShardOptions, merge_observed, output, run,
+    run_shard,
 };
 use sins_strapdown::paper::batch::Isa;
 
@@ -67,11 +68,28 @@ pub fn run_cmd(a: RunArgs) -> ExitCode {
     if let Some(shard) = a.shard {
         return shard_cmd(&sc, opts, shard, &toml, &a.out, a.quiet);
     }
-    let observer = bar(a.quiet, a.runs.unwrap_or(sc.runs()), sc.name());
+    // The result is staged before the run: `finals.csv` is written while
+    // it runs (a row per realisation); an unfinished result is never
+    // committed.
+    let (dir, finals) = match staged_run(&a.out) {
+        Ok(d) => d,
+        Err(code) => return code,
+    };
+    let observer = Observed {
+        bar: bar(a.quiet, a.runs.unwrap_or(sc.runs()), sc.name()),
+        finals,
+    };
     let result = run(&sc, opts, &observer);
-    observer.0.finish_and_clear();
+    observer.bar.0.finish_and_clear();
     match result {
-        Ok(mc) => report(&sc, &toml, &mc, &a.out, a.fail_inconsistent),
+        Ok(mc) => report(
+            &sc,
+            &toml,
+            &mc,
+            (dir, observer.finals),
+            &a.out,
+            a.fail_inconsistent,
+        ),
         Err(e @ RunError::Interrupted { .. }) => {
             eprintln!("{e}");
             interrupted(&a.out)
@@ -81,6 +99,31 @@ pub fn run_cmd(a: RunArgs) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The progress bar and `finals.csv` of a run or a merge.
+struct Observed {
+    bar: Bar,
+    finals: output::FinalsCsv,
+}
+
+impl sins_experiment::Observer for Observed {
+    fn realisation_done(&self, index: u64, done: u64, total: u64) {
+        self.bar.realisation_done(index, done, total);
+    }
+    fn final_error(&self, index: u64, horizontal_m: f64, position_m: f64) {
+        self.finals.final_error(index, horizontal_m, position_m);
+    }
+}
+
+/// A run's result directory, staged, with its `finals.csv` begun.
+fn staged_run(out: &Path) -> Result<(output::ResultDir, output::FinalsCsv), ExitCode> {
+    let mut dir = stage(out, output::kind::RUN)?;
+    let finals = output::FinalsCsv::new(&mut dir).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::FAILURE
+    })?;
+    Ok((dir, finals))
 }
 
 /// `sins run --shard K/N`.
@@ -154,9 +197,15 @@ fn shard_cmd(
 
 /// The end of a Monte Carlo (`run`, or a `merge` of shards): refuses
 /// statistics that stop being finite, writes `scenario.toml`, `rms.csv`,
-/// `summary.json` as one commit, prints the summary and the consistency
-/// verdict.
-fn write_result(sc: &Scenario, toml: &str, mc: &MonteCarlo, out: &Path) -> Result<(), ExitCode> {
+/// `finals.csv`, `summary.json` as one commit, prints the summary and the
+/// consistency verdict.
+fn write_result(
+    sc: &Scenario,
+    toml: &str,
+    mc: &MonteCarlo,
+    (mut dir, finals): (output::ResultDir, Option<output::FinalsCsv>),
+    out: &Path,
+) -> Result<(), ExitCode> {
     for d in &mc.diverged {
         eprintln!(
             "realisation {} diverged at step {}: {}",
@@ -173,7 +222,12 @@ fn write_result(sc: &Scenario, toml: &str, mc: &MonteCarlo, out: &Path) -> Resul
         );
         return Err(ExitCode::FAILURE);
     }
-    let mut dir = stage(out, output::kind::RUN)?;
+    if let Some(f) = finals {
+        f.finish(&mut dir).map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        })?;
+    }
     put(&mut dir, "scenario.toml", toml)?;
     output::write_run(&mut dir, sc, mc).map_err(|e| {
         eprintln!("error: {e}");
@@ -186,17 +240,18 @@ fn report(
     sc: &Scenario,
     toml: &str,
     mc: &MonteCarlo,
+    staged: (output::ResultDir, output::FinalsCsv),
     out: &Path,
     fail_inconsistent: bool,
 ) -> ExitCode {
-    if let Err(code) = write_result(sc, toml, mc, out) {
+    if let Err(code) = write_result(sc, toml, mc, (staged.0, Some(staged.1)), out) {
         return code;
     }
     let last = mc.rows.last().expect("rows");
     println!(
         "{}: {} runs ({} diverged), final t = {} s: RMS position {:.4} m [95 %: {:.4}, {:.4}; \
-         the filter's σ {:.4}], velocity {:.4} m/s, attitude {:.4} deg, NEES(pos) {:.3} [95 %: \
-         {:.3}, {:.3}]; filter wall {:.3} s on {} threads ({:.0} ns per realisation-step)",
+         the filter's σ {:.4}], velocity {:.4} m/s, attitude {:.4} deg [σ {:.4}], NEES(pos) {:.3} \
+         [95 %: {:.3}, {:.3}]; filter wall {:.3} s on {} threads ({:.0} ns per realisation-step)",
         sc.name(),
         mc.runs,
         mc.diverged.len(),
@@ -207,6 +262,7 @@ fn report(
         last.sigma_pos,
         last.rms_vel,
         last.rms_att_deg,
+        last.sigma_att_deg,
         last.nees_pos,
         mc.nees_pos_bounds.0,
         mc.nees_pos_bounds.1,
@@ -251,10 +307,25 @@ fn report(
 
 /// `sins merge DIR… --out OUT`.
 pub fn merge_cmd(dirs: &[PathBuf], out: &Path, fail_inconsistent: bool) -> ExitCode {
-    match merge(dirs) {
+    let (dir, finals) = match staged_run(out) {
+        Ok(d) => d,
+        Err(code) => return code,
+    };
+    let observer = Observed {
+        bar: bar(true, 0, ""),
+        finals,
+    };
+    match merge_observed(dirs, &observer) {
         Ok(m) => {
             eprintln!("merged {} shards of `{}`", m.shards, m.scenario.name());
-            report(&m.scenario, &m.scenario_toml, &m.mc, out, fail_inconsistent)
+            report(
+                &m.scenario,
+                &m.scenario_toml,
+                &m.mc,
+                (dir, observer.finals),
+                out,
+                fail_inconsistent,
+            )
         }
         Err(e) => {
             eprintln!("error: {e}");
@@ -382,8 +453,16 @@ pub fn sweep_collect(path: &Path, out: &Path) -> ExitCode {
                  empty and no result is written for it"
             ),
             Ok(m) => {
+                // A point's result has no finals.csv: `sins merge` of its
+                // shards writes one.
                 let dir = sw.result_dir(out, p);
-                if let Err(code) = write_result(&m.scenario, &m.scenario_toml, &m.mc, &dir) {
+                let staged = match stage(&dir, output::kind::RUN) {
+                    Ok(d) => d,
+                    Err(code) => return code,
+                };
+                if let Err(code) =
+                    write_result(&m.scenario, &m.scenario_toml, &m.mc, (staged, None), &dir)
+                {
                     return code;
                 }
             }

@@ -54,6 +54,7 @@ fn run_writes_the_summary_and_the_rms_table() {
         "rms_position_m",
         "rms_velocity_mps",
         "rms_attitude_deg",
+        "sigma_attitude_deg",
         "nees_position",
     ] {
         assert!(summary["final"][k].is_number(), "final.{k}");
@@ -71,6 +72,56 @@ fn run_writes_the_summary_and_the_rms_table() {
     );
     assert_eq!(lines.count(), 101);
     check_rms_columns(&d.join("o"));
+    check_finals(&d.join("o"), &summary, 6);
+}
+
+/// `finals.csv`: one row per realisation in index order, its errors those
+/// whose RMS is `rms.csv`'s last row, its percentiles `summary.json`'s
+/// (which are read from 0.1 % bins: within 0.1 % above the order
+/// statistic), and a sidecar naming its columns.
+fn check_finals(dir: &Path, summary: &serde_json::Value, runs: usize) {
+    let text = std::fs::read_to_string(dir.join("finals.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("realisation,horizontal_m,position_m"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), runs);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], i as f64);
+        assert!(r[1] > 0.0 && r[1] <= r[2], "{r:?}");
+    }
+    let ms = |k: usize| rows.iter().map(|r| r[k] * r[k]).sum::<f64>() / runs as f64;
+    let rms = summary["final"]["rms_position_m"].as_f64().unwrap();
+    assert!(
+        (ms(2).sqrt() / rms - 1.0).abs() < 1e-12,
+        "{} vs {rms}",
+        ms(2).sqrt()
+    );
+    for (key, k, p) in [
+        ("cep50_m", 1, 0.5),
+        ("cep95_m", 1, 0.95),
+        ("sep50_m", 2, 0.5),
+    ] {
+        let mut v: Vec<f64> = rows.iter().map(|r| r[k]).collect();
+        v.sort_by(f64::total_cmp);
+        let exact = v[((p * runs as f64).ceil() as usize).max(1) - 1];
+        let got = summary["final"][key].as_f64().unwrap();
+        assert!(
+            got >= exact * (1.0 - 1e-12) && got <= exact * 1.001,
+            "{key}: {got} vs {exact}"
+        );
+    }
+    let cols: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("finals.columns.json")).unwrap())
+            .unwrap();
+    let names: Vec<&str> = cols
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["realisation", "horizontal_m", "position_m"]);
 }
 
 /// `rms.csv`'s per-axis columns add up to its 3-D ones (velocity RMS², the
@@ -352,8 +403,13 @@ fn simulate_then_navigate_without_a_filter_has_the_closed_form_error() {
         "t,x,y,z,vx,vy,vz,q0,q1,q2,q3,sx,sy,sz,svx,svy,svz,roll_deg,pitch_deg,yaw_deg"
     );
     assert_eq!(nav[0][0], 0.0);
-    // Every column of every file has its unit in the file's sidecar.
-    for f in ["nav", "errors", "truth", "imu"] {
+    check_sidecars(&o, &["nav", "errors", "truth", "imu"]);
+}
+
+/// Every column of every file `NAME.csv` has its unit in the file's
+/// sidecar `NAME.columns.json`, in the header's order.
+fn check_sidecars(o: &Path, files: &[&str]) {
+    for f in files {
         let (header, _) = read_csv(&o.join(format!("{f}.csv")));
         let cols: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(o.join(format!("{f}.columns.json"))).unwrap(),
@@ -363,7 +419,10 @@ fn simulate_then_navigate_without_a_filter_has_the_closed_form_error() {
             .as_array()
             .unwrap()
             .iter()
-            .map(|c| c["name"].as_str().unwrap())
+            .map(|c| {
+                assert!(c["unit"].is_string() && c["meaning"].is_string(), "{c}");
+                c["name"].as_str().unwrap()
+            })
             .collect();
         assert_eq!(names, header, "{f}");
     }
@@ -556,6 +615,7 @@ fn earth_simulate_then_navigate_follows_the_truth_and_writes_the_documented_colu
     for f in ["truth.csv", "imu.csv", "gnss.csv"] {
         assert!(d.join("sim").join(f).exists(), "{f}");
     }
+    check_sidecars(&d.join("sim"), &["truth", "imu", "gnss"]);
     let (h, rows) = read_csv(&d.join("sim/imu.csv"));
     assert_eq!(h, ["t", "dthx", "dthy", "dthz", "dvx", "dvy", "dvz"]);
     assert_eq!(rows.len(), 2000);
@@ -577,6 +637,7 @@ fn earth_simulate_then_navigate_follows_the_truth_and_writes_the_documented_colu
         "{}",
         String::from_utf8_lossy(&nav.stderr)
     );
+    check_sidecars(&d.join("nav"), &["nav", "errors"]);
     let (h, rows) = read_csv(&d.join("nav/nav.csv"));
     assert_eq!(&h[..3], ["t_gps_s", "lat_deg", "lon_deg"]);
     assert_eq!(h[22], "gnss_used");
@@ -1055,6 +1116,8 @@ fn a_result_is_committed_whole_and_a_failed_commit_keeps_the_previous_one() {
     assert_eq!(
         entries(&out),
         [
+            "finals.columns.json",
+            "finals.csv",
             "rms.columns.json",
             "rms.csv",
             "scenario.toml",
@@ -1068,6 +1131,8 @@ fn a_result_is_committed_whole_and_a_failed_commit_keeps_the_previous_one() {
     assert_eq!(
         entries(&out),
         [
+            "finals.columns.json",
+            "finals.csv",
             "notes.txt",
             "rms.columns.json",
             "rms.csv",
@@ -1089,6 +1154,8 @@ fn a_result_is_committed_whole_and_a_failed_commit_keeps_the_previous_one() {
     assert_eq!(
         entries(&out),
         [
+            "finals.columns.json",
+            "finals.csv",
             "notes.txt",
             "rms.columns.json",
             "rms.csv",
@@ -1282,6 +1349,8 @@ fn plot_draws_a_run_as_png_and_svg() {
     assert_eq!(
         entries(&out),
         [
+            "finals.columns.json",
+            "finals.csv",
             "rms.columns.json",
             "rms.csv",
             "scenario.toml",
@@ -1468,6 +1537,8 @@ fn another_commands_files_are_kept_when_a_result_lands_beside_them() {
     assert_eq!(
         entries(&out),
         [
+            "finals.columns.json",
+            "finals.csv",
             "imu.columns.json",
             "imu.csv",
             "rms.columns.json",

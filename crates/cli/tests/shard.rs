@@ -42,7 +42,7 @@ fn summary_without_timing(dir: &Path) -> serde_json::Value {
 }
 
 fn assert_same_result(a: &Path, b: &Path) {
-    for f in ["rms.csv", "scenario.toml"] {
+    for f in ["rms.csv", "finals.csv", "scenario.toml"] {
         assert!(
             std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
             "{f} of {} and {} differ",

@@ -35,7 +35,9 @@ pub mod sweep;
 
 pub use error::{Problem, RunError, ScenarioError};
 pub use files::{logs, output, table};
-pub use monte_carlo::shard::{Merged, Shard, ShardOptions, ShardOutcome, merge, run_shard};
+pub use monte_carlo::shard::{
+    Merged, Shard, ShardOptions, ShardOutcome, merge, merge_observed, run_shard,
+};
 pub use monte_carlo::{
     Consistency, Divergence, FinalPercentiles, Metrics, MonteCarlo, Observer, Row, RunOptions,
     Silent, StepRecord, implementation, realisation_rng, run,

@@ -165,6 +165,22 @@ impl Staged {
         Ok(())
     }
 
+    /// Creates one file of the result to be written a piece at a time (a
+    /// file too large to hold in memory): created exclusively in the
+    /// staging directory, like [`Staged::write`]'s; the caller flushes and
+    /// syncs it before [`Staged::commit`].
+    pub fn create(&mut self, name: &str) -> std::io::Result<std::fs::File> {
+        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
+            return Err(io_err(format!("`{name}` is not a plain file name")));
+        }
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(self.stage.join(name))?;
+        self.files.push(name.into());
+        Ok(f)
+    }
+
     /// Puts the staged files in place (see the module's documentation).
     pub fn commit(mut self) -> std::io::Result<Commit> {
         if let Ok(d) = std::fs::File::open(&self.stage) {

@@ -16,7 +16,7 @@ use nalgebra::{Matrix3, Vector3};
 use sins_earth::Geodetic;
 
 use crate::error::LogError;
-use crate::lines::{Increasing, Lines, header_columns, numbers};
+use crate::lines::{Increasing, Lines, csv_delimiter, header_columns, numbers};
 pub use crate::rtklib::{GnssRecord, Quality};
 
 /// Header of the project's GNSS CSV (written by `sins simulate`).
@@ -112,8 +112,9 @@ fn read_text<R: Read>(
         return Err(LogError::at(path, None, "the file is empty"));
     };
     let (n0, text) = head?;
-    let (format, names, cols, mut pending) = if text.contains(',') {
-        let (names, cols) = header_columns(&text, &CSV_COLUMNS, "t", "GNSS", path, n0)?;
+    let delim = csv_delimiter(&text);
+    let (format, names, cols, mut pending) = if let Some(d) = delim {
+        let (names, cols) = header_columns(&text, d, &CSV_COLUMNS, "t", "GNSS", path, n0)?;
         let cols: Vec<usize> = cols.iter().skip(1).map(|c| c.unwrap_or(0)).collect();
         (GnssFormat::Csv, names, cols, None)
     } else {
@@ -139,7 +140,7 @@ fn read_text<R: Read>(
         let cols = (0..count).collect();
         (GnssFormat::KfGins, names, cols, Some((n0, text)))
     };
-    let sep = (format == GnssFormat::Csv).then_some(',');
+    let sep = delim.filter(|_| format == GnssFormat::Csv);
     let mut out: Vec<GnssRecord> = Vec::new();
     let mut last = Increasing::default();
     loop {

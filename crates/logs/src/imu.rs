@@ -7,7 +7,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use crate::error::LogError;
-use crate::lines::{Increasing, Lines, numbers};
+use crate::lines::{Increasing, Lines, csv_delimiter, csv_names, numbers};
 
 /// Header of a rates CSV: `t` (s), specific force (m/s²), rate (rad/s),
 /// sensor or body axes FRD.
@@ -69,6 +69,8 @@ pub struct ImuRecord {
 pub struct ImuReader<R> {
     lines: Lines<R>,
     format: ImuFormat,
+    /// The CSV's delimiter (`,`, `;` or a tab).
+    delim: char,
     /// Column indices of t, accel xyz, gyro xyz (CSV), and the header names.
     cols: [usize; 7],
     /// The odometer column, if any.
@@ -96,8 +98,8 @@ impl<R: BufRead> ImuReader<R> {
             return Err(LogError::at(path, None, "the file is empty"));
         };
         let (n, text) = first?;
-        if text.contains(',') {
-            let names: Vec<String> = text.split(',').map(|s| s.trim().to_owned()).collect();
+        if let Some(delim) = csv_delimiter(&text) {
+            let names = csv_names(&text, delim);
             let find = |cols: &[&str]| -> Option<[usize; 7]> {
                 let mut out = [0; 7];
                 for (o, c) in out.iter_mut().zip(cols) {
@@ -132,6 +134,7 @@ impl<R: BufRead> ImuReader<R> {
             return Ok(Self {
                 lines,
                 format: ImuFormat::Csv(kind),
+                delim,
                 cols,
                 odo,
                 names,
@@ -156,6 +159,7 @@ impl<R: BufRead> ImuReader<R> {
             return Ok(Self {
                 lines,
                 format: ImuFormat::KfGins,
+                delim: ' ',
                 cols: [0, 4, 5, 6, 1, 2, 3],
                 odo: None,
                 names,
@@ -184,7 +188,7 @@ impl<R: BufRead> ImuReader<R> {
     fn record(&mut self, n: usize, text: &str) -> Result<ImuRecord, LogError> {
         let path = self.lines.path();
         let sep = match self.format {
-            ImuFormat::Csv(_) => Some(','),
+            ImuFormat::Csv(_) => Some(self.delim),
             ImuFormat::KfGins => None,
         };
         let v = numbers(text, sep, &self.names, path, n)?;

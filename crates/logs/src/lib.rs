@@ -12,6 +12,10 @@
 //! | [`commit`] | — | a result directory staged privately and committed as a whole |
 //! | [`csv`] | — | numbers as shortest round-trip decimal text, files written whole through a temporary name |
 //!
+//! CSV inputs may carry a UTF-8 byte-order mark, quoted fields (split by
+//! csv-core) and `;` or tab delimiters (the header line's); lines starting
+//! with `#` or `%` are comments.
+//!
 //! Every reader streams (a record at a time; a file of any size needs no
 //! more memory than one line, which is bounded by [`MAX_LINE`]) and checks
 //! what it can, naming the file and the line: numbers finite, time strictly

@@ -83,6 +83,13 @@ impl<R: BufRead> Lines<R> {
                     )));
                 }
             };
+            // A byte-order mark (spreadsheets write one) is not part of the
+            // first line's text.
+            let text = if self.number == 1 {
+                text.trim_start_matches('\u{feff}').trim_start()
+            } else {
+                text
+            };
             if text.is_empty() || text.starts_with('#') || text.starts_with('%') {
                 continue;
             }
@@ -92,8 +99,104 @@ impl<R: BufRead> Lines<R> {
     }
 }
 
-/// Parses the fields of a line split by `sep` (commas, or whitespace when
-/// `None`) as finite numbers, naming the column on failure.
+/// The delimiter of a CSV line: `,` or `;` if the line holds one (in that
+/// order), a tab if it holds one and a field between tabs is not a number
+/// (a header, not a whitespace-separated record); `None` otherwise.
+pub(crate) fn csv_delimiter(text: &str) -> Option<char> {
+    if text.contains(',') {
+        Some(',')
+    } else if text.contains(';') {
+        Some(';')
+    } else if text.contains('\t')
+        && text
+            .split('\t')
+            .any(|f| !f.trim().is_empty() && f.trim().parse::<f64>().is_err())
+    {
+        Some('\t')
+    } else {
+        None
+    }
+}
+
+thread_local! {
+    /// The csv-core reader of the last delimiter used on this thread and
+    /// its field buffer (built once, reset per line).
+    static SPLITTER: std::cell::RefCell<(u8, csv_core::Reader, Vec<u8>)> =
+        std::cell::RefCell::new((b',', csv_core::Reader::new(), Vec::new()));
+}
+
+/// Calls `each(i, field)` for the fields of one CSV line split at `delim`
+/// by csv-core: a field may be quoted (`"1.5"`, `"a,b"`, a doubled `""`
+/// inside one is a quote), and each is trimmed of spaces. A quoted field
+/// cannot span lines (the readers read a line at a time).
+pub(crate) fn split_csv<E>(
+    text: &str,
+    delim: char,
+    mut each: impl FnMut(usize, &str) -> Result<(), E>,
+) -> Result<(), E> {
+    if !text.contains('"') {
+        // No quotes: csv-core would split at every delimiter, and so does
+        // this, faster (a million-line rates CSV through the `read_imu`
+        // example: 0.94 s against 1.30 s through csv-core).
+        for (i, f) in text.split(delim).enumerate() {
+            each(i, f.trim())?;
+        }
+        return Ok(());
+    }
+    let delim = u8::try_from(delim).unwrap_or(b',');
+    SPLITTER.with(|cell| {
+        let mut guard = cell.borrow_mut();
+        let (d, rdr, buf) = &mut *guard;
+        if *d != delim {
+            *rdr = csv_core::ReaderBuilder::new().delimiter(delim).build();
+            *d = delim;
+        }
+        rdr.reset();
+        // An unquoted field is never longer than its line.
+        if buf.len() < text.len() + 1 {
+            buf.resize(text.len() + 1, 0);
+        }
+        let mut input = text.as_bytes();
+        let (mut at, mut i) = (0, 0);
+        loop {
+            let (res, nin, nout) = rdr.read_field(input, &mut buf[at..]);
+            input = &input[nin..];
+            at += nout;
+            match res {
+                csv_core::ReadFieldResult::InputEmpty | csv_core::ReadFieldResult::OutputFull => {
+                    if res == csv_core::ReadFieldResult::OutputFull {
+                        let n = buf.len();
+                        buf.resize(2 * n, 0);
+                    }
+                }
+                csv_core::ReadFieldResult::Field { record_end } => {
+                    let field = String::from_utf8_lossy(&buf[..at]);
+                    each(i, field.trim())?;
+                    i += 1;
+                    at = 0;
+                    if record_end {
+                        return Ok(());
+                    }
+                }
+                csv_core::ReadFieldResult::End => return Ok(()),
+            }
+        }
+    })
+}
+
+/// The fields of a CSV line as owned, trimmed strings.
+pub(crate) fn csv_names(text: &str, delim: char) -> Vec<String> {
+    let mut names = Vec::new();
+    let _ = split_csv(text, delim, |_, f| {
+        names.push(f.to_owned());
+        Ok::<(), ()>(())
+    });
+    names
+}
+
+/// Parses the fields of a line as finite numbers — a CSV line split at
+/// `sep` ([`split_csv`]), or whitespace-separated fields when `None` —
+/// naming the column on failure.
 pub(crate) fn numbers(
     text: &str,
     sep: Option<char>,
@@ -101,12 +204,8 @@ pub(crate) fn numbers(
     path: &Path,
     line: usize,
 ) -> Result<Vec<f64>, LogError> {
-    let fields: Vec<&str> = match sep {
-        Some(c) => text.split(c).map(str::trim).collect(),
-        None => text.split_whitespace().collect(),
-    };
-    let mut out = Vec::with_capacity(fields.len());
-    for (i, f) in fields.iter().enumerate() {
+    let mut out = Vec::with_capacity(names.len().max(8));
+    let mut one = |i: usize, f: &str| -> Result<(), LogError> {
         let name = names
             .get(i)
             .map_or_else(|| format!("column {}", i + 1), |n| format!("column `{n}`"));
@@ -121,23 +220,33 @@ pub(crate) fn numbers(
             ));
         }
         out.push(v);
+        Ok(())
+    };
+    match sep {
+        Some(c) => split_csv(text, c, &mut one)?,
+        None => {
+            for (i, f) in text.split_whitespace().enumerate() {
+                one(i, f)?;
+            }
+        }
     }
     Ok(out)
 }
 
-/// The header `text` (comma-separated names) against the columns a format
-/// expects: each expected column's index, or `None` for an `optional` one
-/// that is absent; an error at `line` naming the missing ones (`what`:
-/// "GNSS", "truth", …).
+/// The header `text` (names separated by `delim`) against the columns a
+/// format expects: each expected column's index, or `None` for an
+/// `optional` one that is absent; an error at `line` naming the missing
+/// ones (`what`: "GNSS", "truth", …).
 pub(crate) fn header_columns(
     text: &str,
+    delim: char,
     expected: &[&str],
     optional: &str,
     what: &str,
     path: &Path,
     line: usize,
 ) -> Result<(Vec<String>, Vec<Option<usize>>), LogError> {
-    let names: Vec<String> = text.split(',').map(|s| s.trim().to_owned()).collect();
+    let names = csv_names(text, delim);
     let cols: Vec<Option<usize>> = expected
         .iter()
         .map(|c| names.iter().position(|n| n == c))

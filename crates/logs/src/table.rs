@@ -1,5 +1,6 @@
-//! Numeric CSV tables: one header line, comma-separated numbers, columns
-//! found by header name (extra columns anywhere are allowed).
+//! Numeric CSV tables: one header line, numbers separated by the header's
+//! delimiter (`,`, `;` or a tab; fields may be quoted), columns found by
+//! header name (extra columns anywhere are allowed).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -80,7 +81,9 @@ impl Table {
             ));
         };
         let (_, head) = head?;
-        let header: Vec<String> = head.split(',').map(|s| s.trim().to_owned()).collect();
+        let head = head.trim_start_matches('\u{feff}');
+        let delim = crate::lines::csv_delimiter(head).unwrap_or(',');
+        let header = crate::lines::csv_names(head, delim);
         let mut rows = Vec::new();
         let mut values = 0usize;
         for line in lines {
@@ -96,19 +99,14 @@ impl Table {
                     ),
                 ));
             }
-            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-            if cells.len() < header.len() {
-                return Err(err(
-                    Some(i + 1),
-                    format!(
-                        "{} values, the header has {} columns",
-                        cells.len(),
-                        header.len()
-                    ),
-                ));
-            }
             let mut row = Vec::with_capacity(header.len());
-            for (c, name) in cells.iter().zip(&header) {
+            let mut cells = 0;
+            crate::lines::split_csv(&l, delim, |k, c| {
+                cells += 1;
+                // Cells beyond the header's columns are not read.
+                let Some(name) = header.get(k) else {
+                    return Ok(());
+                };
                 let v: f64 = c.parse().map_err(|_| {
                     err(
                         Some(i + 1),
@@ -122,6 +120,13 @@ impl Table {
                     ));
                 }
                 row.push(v);
+                Ok(())
+            })?;
+            if cells < header.len() {
+                return Err(err(
+                    Some(i + 1),
+                    format!("{cells} values, the header has {} columns", header.len()),
+                ));
             }
             rows.push(row);
         }
@@ -251,4 +256,31 @@ pub fn to_csv(header: &[&str], rows: impl IntoIterator<Item = Vec<f64>>) -> Stri
         s.push('\n');
     }
     s
+}
+
+#[cfg(test)]
+mod csv_tests {
+    use super::*;
+
+    #[test]
+    fn a_table_reads_quoted_fields_and_other_delimiters() {
+        let p = Path::new("t.csv");
+        let plain = Table::parse("t,a\n0,1.5\n1,2.5\n", p).unwrap();
+        for text in [
+            "\u{feff}t;a\n0;1.5\n1;2.5\n",
+            "\"t\"\t\"a\"\n0\t\"1.5\"\n1\t2.5\n",
+            // Cells beyond the header's columns are not read.
+            "t,a\n0,1.5,\"x, y\"\n1,2.5\n",
+        ] {
+            let t = Table::parse(text, p).unwrap();
+            assert_eq!(
+                t.columns(&["t", "a"]).unwrap(),
+                plain.columns(&["t", "a"]).unwrap(),
+                "{text:?}"
+            );
+        }
+        let e = Table::parse("t,a\n0,\"1,5\"\n", p).unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(e.message.contains("`1,5`"), "{e}");
+    }
 }

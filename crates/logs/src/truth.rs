@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use sins_earth::Geodetic;
 
 use crate::error::LogError;
-use crate::lines::{Increasing, Lines, header_columns, numbers};
+use crate::lines::{Increasing, Lines, csv_delimiter, header_columns, numbers};
 
 /// Header of a truth CSV (`t_gps_s` optional): time (s), GPS time (s since
 /// 1980-01-06, continuous), geodetic position (degrees, m), NED velocity
@@ -60,6 +60,8 @@ pub enum TruthFormat {
 pub struct TruthReader<R> {
     lines: Lines<R>,
     format: TruthFormat,
+    /// The CSV's delimiter (`,`, `;` or a tab).
+    delim: char,
     cols: Vec<Option<usize>>,
     names: Vec<String>,
     pending: Option<(usize, String)>,
@@ -83,11 +85,13 @@ impl<R: BufRead> TruthReader<R> {
             return Err(LogError::at(path, None, "the file is empty"));
         };
         let (n, text) = first?;
-        if text.contains(',') {
-            let (names, cols) = header_columns(&text, &COLUMNS, "t_gps_s", "truth", path, n)?;
+        if let Some(delim) = csv_delimiter(&text) {
+            let (names, cols) =
+                header_columns(&text, delim, &COLUMNS, "t_gps_s", "truth", path, n)?;
             return Ok(Self {
                 lines,
                 format: TruthFormat::Csv,
+                delim,
                 cols,
                 names,
                 pending: None,
@@ -113,6 +117,7 @@ impl<R: BufRead> TruthReader<R> {
             return Ok(Self {
                 lines,
                 format: TruthFormat::KfGins,
+                delim: ' ',
                 cols: Vec::new(),
                 names,
                 pending: Some((n, text)),
@@ -139,7 +144,7 @@ impl<R: BufRead> TruthReader<R> {
     fn record(&mut self, n: usize, text: &str) -> Result<TruthRecord, LogError> {
         let path = self.lines.path();
         let sep = match self.format {
-            TruthFormat::Csv => Some(','),
+            TruthFormat::Csv => Some(self.delim),
             TruthFormat::KfGins => None,
         };
         let v = numbers(text, sep, &self.names, path, n)?;

@@ -190,3 +190,46 @@ fn tables_stream_with_bounded_lines_and_refuse_a_cut_last_line() {
         assert!(e.contains("longer than"), "{e}");
     }
 }
+
+/// What spreadsheets and other tools write reads as the plain CSV does: a
+/// byte-order mark, quoted names and numbers, `;` or tab delimiters,
+/// comment lines — the same records, bit for bit.
+#[test]
+fn spreadsheet_csv_reads_like_the_plain_one() {
+    let plain = "t,fx,fy,fz,wx,wy,wz\n0.01,1,2,-9.8,0.1,0.2,0.3\n0.02,1.5,2,-9.8,0.1,0.2,-0.3\n";
+    let (f0, v0) = imu_all(plain).unwrap();
+    for text in [
+        format!("\u{feff}{plain}"),
+        "\"t\",\"fx\",\"fy\",\"fz\",\"wx\",\"wy\",\"wz\"\n\"0.01\",1,2,-9.8,0.1,0.2,0.3\n# a comment\n0.02,\"1.5\",2,-9.8,0.1,0.2,-0.3\n".to_owned(),
+        plain.replace(',', ";"),
+        format!("\u{feff}{}", plain.replace(',', "\t")),
+        "t ; fx ; fy ; fz ; wx ; wy ; wz\r\n0.01;1;2;-9.8;0.1;0.2;0.3\r\n% another comment\r\n0.02;1.5;2;-9.8;0.1;0.2;-0.3\r\n".to_owned(),
+    ] {
+        let (f, v) = imu_all(&text).unwrap_or_else(|e| panic!("{text:?}: {e}"));
+        assert_eq!((f, &v), (f0, &v0), "{text:?}");
+    }
+    // A quoted field may hold the delimiter: it is one (non-numeric) field.
+    let e = imu_all("t,fx,fy,fz,wx,wy,wz\n0.01,\"1,5\",2,-9.8,0.1,0.2,0.3\n").unwrap_err();
+    assert!(
+        e.contains("line 2") && e.contains("`fx`") && e.contains("`1,5`"),
+        "{e}"
+    );
+    // A tab-separated line of numbers is KF-GINS text, not a CSV header.
+    let (f, _) = imu_all("456300.005\t1e-5\t2e-5\t3e-5\t0.001\t0.002\t-0.049\n").unwrap();
+    assert_eq!(f, ImuFormat::KfGins);
+    // Truth files too.
+    let truth = "t,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg\n0,30,114,20,1,2,3,0.5,-0.5,90\n";
+    let read = |text: &str| {
+        TruthReader::new(
+            Cursor::new(text.as_bytes().to_vec()),
+            Path::new("truth.csv"),
+        )
+        .unwrap()
+        .collect::<Result<Vec<_>, _>>()
+        .unwrap()
+    };
+    assert_eq!(
+        read(truth),
+        read(&format!("\u{feff}{}", truth.replace(',', ";")))
+    );
+}

@@ -5,5 +5,6 @@
 pub mod earth;
 pub mod logs;
 pub mod output;
+pub mod summary;
 /// Numeric CSV tables (paper mode's inputs): `sins_logs::table`.
 pub use sins_logs::table;

@@ -34,6 +34,8 @@ pub mod kind {
     pub const RUN: &[&str] = &[
         "rms.csv",
         "rms.columns.json",
+        "finals.csv",
+        "finals.columns.json",
         "summary.json",
         "scenario.toml",
         "rms.png",
@@ -48,6 +50,7 @@ pub mod kind {
         "imu.csv",
         "imu.columns.json",
         "gnss.csv",
+        "gnss.columns.json",
         "scenario.toml",
     ];
     /// `sins navigate`.
@@ -57,9 +60,13 @@ pub mod kind {
         "errors.csv",
         "errors.columns.json",
         "forward.csv",
+        "forward.columns.json",
         "outages.csv",
+        "outages.columns.json",
         "updates.csv",
+        "updates.columns.json",
         "states.csv",
+        "states.columns.json",
         "summary.json",
         "scenario.toml",
     ];
@@ -96,6 +103,14 @@ impl ResultDir {
         })
     }
 
+    /// Creates one file to be written a piece at a time ([`FinalsCsv`]).
+    pub fn create(&mut self, name: &str) -> Result<std::fs::File, RunError> {
+        self.0.create(name).map_err(|e| RunError::Write {
+            path: self.0.target().join(name),
+            message: e.to_string(),
+        })
+    }
+
     /// Puts the files in place.
     pub fn commit(self) -> Result<Commit, RunError> {
         let path = self.0.target().to_owned();
@@ -104,75 +119,6 @@ impl ResultDir {
             message: e.to_string(),
         })
     }
-}
-
-/// A float as JSON (`null` for NaN or infinity, which JSON cannot hold).
-fn num(v: f64) -> serde_json::Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        serde_json::Value::Null
-    }
-}
-
-/// `summary.json` (keys of `docs/formats.md`, plus extras).
-#[must_use]
-pub fn summary_json(sc: &Scenario, mc: &MonteCarlo) -> serde_json::Value {
-    let last = mc.rows.last().expect("at least the t0 row");
-    json!({
-        "scenario": sc.name(),
-        "runs": mc.runs,
-        "diverged": mc.diverged.len(),
-        "seed": mc.seed,
-        "dt_s": sc.dt(),
-        "duration_s": sc.steps() as f64 * sc.dt(),
-        "filter": {
-            "kind": sc.kind().name(),
-            "states": sc.states().dim(),
-            "integrator": sc.integrator().name(),
-        },
-        "earth": { "model": if sc.earth().is_some() { "wgs84" } else { "flat" } },
-        "truth": sc.spec().trajectory.truth,
-        "sensor": { "preset": sc.spec().sensor.preset, "errors": sc.spec().sensor.errors },
-        "final": {
-            "t_s": last.t,
-            "rms_position_m": num(last.rms_pos),
-            "rms_position_axis_m": [num(last.rms_pos_axis[0]), num(last.rms_pos_axis[1]), num(last.rms_pos_axis[2])],
-            "rms_velocity_mps": num(last.rms_vel),
-            "rms_attitude_deg": num(last.rms_att_deg),
-            "nees_position": num(last.nees_pos),
-            "nees_position_velocity": num(last.nees_pos_vel),
-            "rms_position_ci95_m": [num(last.rms_pos_ci95.0), num(last.rms_pos_ci95.1)],
-            "sigma_position_m": num(last.sigma_pos),
-            "sigma_position_axis_m": last.sigma_pos_axis.map(num),
-            "rms_velocity_axis_mps": last.rms_vel_axis.map(num),
-            "sigma_velocity_mps": num(last.sigma_vel),
-            "rms_roll_pitch_yaw_deg": last.rms_euler_deg.map(num),
-            "cep50_m": num(mc.final_percentiles.cep50),
-            "cep95_m": num(mc.final_percentiles.cep95),
-            "sep50_m": num(mc.final_percentiles.sep50),
-            "sep95_m": num(mc.final_percentiles.sep95),
-            "nees_position_bounds_95": [num(mc.nees_pos_bounds.0), num(mc.nees_pos_bounds.1)],
-        },
-        "timing": {
-            "filter_wall_s": mc.filter_wall_s,
-            "steps": mc.steps,
-            "ns_per_step": mc.ns_per_step(),
-            "threads": mc.threads,
-            "implementation": mc.implementation,
-        },
-        "consistency": mc.consistency().map(|c| json!({
-            "nees_position_band_999": [num(c.band.0), num(c.band.1)],
-            "fraction_outside": c.outside(),
-            "fraction_above": c.above,
-            "fraction_below": c.below,
-            "verdict": if c.inconsistent() { "inconsistent" } else { "consistent" },
-        })),
-        "diverged_realisations": mc.diverged.iter().map(|d| json!({
-            "index": d.index, "step": d.step, "reason": d.reason,
-        })).collect::<Vec<_>>(),
-        "warnings": sc.warnings(),
-    })
 }
 
 fn csv_num(v: f64) -> String {
@@ -205,7 +151,7 @@ const fn col(name: &'static str, unit: &'static str, meaning: &'static str) -> C
 
 /// The columns of `rms.csv`, in order. The first twelve are those of
 /// earlier versions, in their order; later ones are appended.
-pub const RMS_COLUMNS: [Column; 25] = [
+pub const RMS_COLUMNS: [Column; 26] = [
     col("t", "s", "time"),
     col("rms_pos", "m", "3-D position RMS over the realisations"),
     col("rms_pos_x", "m", "position RMS, x (north)"),
@@ -267,10 +213,15 @@ pub const RMS_COLUMNS: [Column; 25] = [
     col("sigma_vel_x", "m/s", "the filter's mean velocity sigma, x"),
     col("sigma_vel_y", "m/s", "the filter's mean velocity sigma, y"),
     col("sigma_vel_z", "m/s", "the filter's mean velocity sigma, z"),
+    col(
+        "sigma_att_deg",
+        "deg",
+        "the filter's mean attitude sigma beside rms_att_deg, sqrt(mean E|dtheta|^2) of its quaternion block",
+    ),
 ];
 
 /// A row of `rms.csv`, in the order of [`RMS_COLUMNS`].
-fn rms_values(r: &crate::Row) -> [f64; 25] {
+fn rms_values(r: &crate::Row) -> [f64; 26] {
     [
         r.t,
         r.rms_pos,
@@ -297,6 +248,7 @@ fn rms_values(r: &crate::Row) -> [f64; 25] {
         r.sigma_vel_axis[0],
         r.sigma_vel_axis[1],
         r.sigma_vel_axis[2],
+        r.sigma_att_deg,
     ]
 }
 
@@ -386,21 +338,262 @@ pub const LOG_COLUMNS: [Column; 48] = [
     col("eyaw_deg", "deg", "yaw error, wrapped to ±180°"),
 ];
 
+/// The columns of Earth mode's files (`simulate`: `truth.csv`, `imu.csv`,
+/// `gnss.csv`; `navigate`: `nav.csv`, `forward.csv`, `errors.csv`,
+/// `outages.csv`, `updates.csv`, `states.csv`), by name; `n` is the
+/// local-level NED frame, `s` the IMU's axes. The sensor errors `sax … bwz`
+/// of `truth.csv` are named and in the units of paper mode's
+/// ([`LOG_COLUMNS`]).
+pub const EARTH_COLUMNS: [Column; 99] = [
+    col(
+        "t",
+        "s",
+        "time: the log's own time base (aided nav.csv, updates.csv, states.csv: seconds since the first GNSS epoch)",
+    ),
+    col(
+        "t_gps_s",
+        "s",
+        "GPS time, seconds since 1980-01-06T00:00:00, continuous (no leap seconds)",
+    ),
+    col(
+        "lat_deg",
+        "deg",
+        "geodetic latitude (of the IMU; of the antenna in gnss.csv)",
+    ),
+    col("lon_deg", "deg", "geodetic longitude"),
+    col("h_m", "m", "height above the WGS-84 ellipsoid"),
+    col("vn_mps", "m/s", "velocity in n, north"),
+    col("ve_mps", "m/s", "velocity in n, east"),
+    col("vd_mps", "m/s", "velocity in n, down"),
+    col("roll_deg", "deg", "roll (Z-Y-X Euler angles of C_b^n)"),
+    col("pitch_deg", "deg", "pitch"),
+    col("yaw_deg", "deg", "yaw (heading), in (-180, 180]"),
+    col(
+        "sax",
+        "1",
+        "accelerometer scale-factor error, x (the realisation's)",
+    ),
+    col("say", "1", "accelerometer scale-factor error, y"),
+    col("saz", "1", "accelerometer scale-factor error, z"),
+    col("swx", "1", "gyro scale-factor error, x"),
+    col("swy", "1", "gyro scale-factor error, y"),
+    col("swz", "1", "gyro scale-factor error, z"),
+    col(
+        "bax",
+        "m/s^2",
+        "accelerometer bias, x (with the in-run processes at that sample)",
+    ),
+    col("bay", "m/s^2", "accelerometer bias, y"),
+    col("baz", "m/s^2", "accelerometer bias, z"),
+    col(
+        "bwx",
+        "rad/s",
+        "gyro bias, x (with the in-run processes at that sample)",
+    ),
+    col("bwy", "rad/s", "gyro bias, y"),
+    col("bwz", "rad/s", "gyro bias, z"),
+    col("fx", "m/s^2", "specific force in s, x (the sample)"),
+    col("fy", "m/s^2", "specific force in s, y"),
+    col("fz", "m/s^2", "specific force in s, z"),
+    col("wx", "rad/s", "body rate in s, x (the sample)"),
+    col("wy", "rad/s", "body rate in s, y"),
+    col("wz", "rad/s", "body rate in s, z"),
+    col(
+        "dthx",
+        "rad",
+        "angle increment in s over the interval ending at t, x",
+    ),
+    col("dthy", "rad", "angle increment, y"),
+    col("dthz", "rad", "angle increment, z"),
+    col(
+        "dvx",
+        "m/s",
+        "velocity increment in s over the interval ending at t, x",
+    ),
+    col("dvy", "m/s", "velocity increment, y"),
+    col("dvz", "m/s", "velocity increment, z"),
+    col(
+        "sn_m",
+        "m",
+        "1 sigma of the position, north (gnss.csv: of the fix; nav.csv: the filter's, empty without one)",
+    ),
+    col("se_m", "m", "1 sigma of the position, east"),
+    col("sd_m", "m", "1 sigma of the position, down"),
+    col("svn_mps", "m/s", "1 sigma of the velocity, north"),
+    col("sve_mps", "m/s", "1 sigma of the velocity, east"),
+    col("svd_mps", "m/s", "1 sigma of the velocity, down"),
+    col(
+        "ant_lat_deg",
+        "deg",
+        "the antenna's latitude (the IMU moved by gnss.lever_arm_m)",
+    ),
+    col("ant_lon_deg", "deg", "the antenna's longitude"),
+    col("ant_h_m", "m", "the antenna's ellipsoidal height"),
+    col(
+        "sroll_deg",
+        "deg",
+        "the filter's 1 sigma of roll (empty without a filter)",
+    ),
+    col("spitch_deg", "deg", "the filter's 1 sigma of pitch"),
+    col("syaw_deg", "deg", "the filter's 1 sigma of yaw"),
+    col(
+        "gnss_used",
+        "1",
+        "1 if that epoch's GNSS updated the filter (and at the start epoch), 0 if withheld or rejected",
+    ),
+    col(
+        "en_m",
+        "m",
+        "position error (estimate - truth) in the truth's n, north",
+    ),
+    col("ee_m", "m", "position error, east"),
+    col("ed_m", "m", "position error, down"),
+    col("evn_mps", "m/s", "velocity error in n, north"),
+    col("eve_mps", "m/s", "velocity error, east"),
+    col("evd_mps", "m/s", "velocity error, down"),
+    col(
+        "eatt_deg",
+        "deg",
+        "attitude-error angle (the angle of the relative rotation)",
+    ),
+    col("outage", "1", "the outage's index, from 0"),
+    col(
+        "start_s",
+        "s",
+        "its start, seconds after the first GNSS epoch",
+    ),
+    col("end_s", "s", "its end, seconds after the first GNSS epoch"),
+    col(
+        "t_gps_end_s",
+        "s",
+        "GPS time of its last withheld truth epoch",
+    ),
+    col("end_h_m", "m", "horizontal error at the antenna there"),
+    col("end_v_m", "m", "vertical error at the antenna there"),
+    col(
+        "max_h_m",
+        "m",
+        "the largest horizontal error inside the outage",
+    ),
+    col(
+        "rms_h_m",
+        "m",
+        "RMS of the horizontal error inside the outage",
+    ),
+    col("epochs", "1", "withheld truth epochs"),
+    col(
+        "inside_3sigma",
+        "1",
+        "fraction (0-1) of those inside the filter's 3 sigma ellipse",
+    ),
+    col(
+        "pos_nis",
+        "1",
+        "the position update's normalised innovation squared (3 dof)",
+    ),
+    col(
+        "pos_used",
+        "1",
+        "1 applied, 0 rejected by the gate, empty when not made",
+    ),
+    col(
+        "vel_nis",
+        "1",
+        "the velocity update's normalised innovation squared (3 dof)",
+    ),
+    col(
+        "vel_used",
+        "1",
+        "1 applied, 0 rejected by the gate, empty when not made",
+    ),
+    col(
+        "pos_in_m",
+        "m",
+        "position innovation (GNSS - prediction), north",
+    ),
+    col("pos_ie_m", "m", "position innovation, east"),
+    col("pos_id_m", "m", "position innovation, down"),
+    col("vel_in_mps", "m/s", "velocity innovation, north"),
+    col("vel_ie_mps", "m/s", "velocity innovation, east"),
+    col("vel_id_mps", "m/s", "velocity innovation, down"),
+    col("bgx_dps", "deg/s", "estimated gyro bias, x"),
+    col("bgy_dps", "deg/s", "estimated gyro bias, y"),
+    col("bgz_dps", "deg/s", "estimated gyro bias, z"),
+    col(
+        "bax_mg",
+        "mg",
+        "estimated accelerometer bias, x (1 mg = 9.80665e-3 m/s^2)",
+    ),
+    col("bay_mg", "mg", "estimated accelerometer bias, y"),
+    col("baz_mg", "mg", "estimated accelerometer bias, z"),
+    col(
+        "sgx_ppm",
+        "ppm",
+        "estimated gyro scale-factor error, x (0 with 15 states)",
+    ),
+    col("sgy_ppm", "ppm", "estimated gyro scale-factor error, y"),
+    col("sgz_ppm", "ppm", "estimated gyro scale-factor error, z"),
+    col(
+        "sax_ppm",
+        "ppm",
+        "estimated accelerometer scale-factor error, x (0 with 15 states)",
+    ),
+    col(
+        "say_ppm",
+        "ppm",
+        "estimated accelerometer scale-factor error, y",
+    ),
+    col(
+        "saz_ppm",
+        "ppm",
+        "estimated accelerometer scale-factor error, z",
+    ),
+    col("sbgx_dps", "deg/s", "1 sigma of bgx_dps"),
+    col("sbgy_dps", "deg/s", "1 sigma of bgy_dps"),
+    col("sbgz_dps", "deg/s", "1 sigma of bgz_dps"),
+    col("sbax_mg", "mg", "1 sigma of bax_mg"),
+    col("sbay_mg", "mg", "1 sigma of bay_mg"),
+    col("sbaz_mg", "mg", "1 sigma of baz_mg"),
+    col(
+        "ssgx_ppm",
+        "ppm",
+        "1 sigma of sgx_ppm (empty with 15 states)",
+    ),
+    col("ssgy_ppm", "ppm", "1 sigma of sgy_ppm"),
+    col("ssgz_ppm", "ppm", "1 sigma of sgz_ppm"),
+    col(
+        "ssax_ppm",
+        "ppm",
+        "1 sigma of sax_ppm (empty with 15 states)",
+    ),
+    col("ssay_ppm", "ppm", "1 sigma of say_ppm"),
+    col("ssaz_ppm", "ppm", "1 sigma of saz_ppm"),
+];
+
 /// The sidecar of a CSV (`rms.csv` → `rms.columns.json`).
 #[must_use]
 pub fn columns_file(csv: &str) -> String {
     format!("{}.columns.json", csv.strip_suffix(".csv").unwrap_or(csv))
 }
 
-/// The sidecar of a CSV text: its header's columns with the unit and
-/// meaning [`LOG_COLUMNS`] gives them; an error names a column it does not
-/// know.
+/// The sidecar of a paper-mode CSV text: its header's columns with the
+/// unit and meaning [`LOG_COLUMNS`] gives them; an error names a column it
+/// does not know.
 pub fn columns_json_of(file: &str, text: &str) -> Result<String, String> {
+    columns_json_from(file, text, &LOG_COLUMNS)
+}
+
+/// The same for an Earth-mode CSV text ([`EARTH_COLUMNS`]).
+pub fn earth_columns_json_of(file: &str, text: &str) -> Result<String, String> {
+    columns_json_from(file, text, &EARTH_COLUMNS)
+}
+
+fn columns_json_from(file: &str, text: &str, table: &[Column]) -> Result<String, String> {
     let header = text.lines().next().unwrap_or("");
     let cols = header
         .split(',')
         .map(|name| {
-            LOG_COLUMNS
+            table
                 .iter()
                 .find(|c| c.name == name)
                 .copied()
@@ -421,14 +614,134 @@ pub fn columns_json(cols: &[Column]) -> String {
     serde_json::to_string_pretty(&list).expect("JSON serialises") + "\n"
 }
 
+/// The columns of `finals.csv`, in order.
+pub const FINALS_COLUMNS: [Column; 3] = [
+    col(
+        "realisation",
+        "1",
+        "the realisation's index (its noise is drawn from the seed and this index)",
+    ),
+    col(
+        "horizontal_m",
+        "m",
+        "its final horizontal (north, east) position error, the quantity of cep50_m and cep95_m",
+    ),
+    col(
+        "position_m",
+        "m",
+        "its final 3-D position error, the quantity of sep50_m and sep95_m",
+    ),
+];
+
+/// `finals.csv` of a run, written while it runs: one row per kept
+/// realisation, in index order ([`crate::Observer::final_error`]), so that
+/// memory does not grow with the realisations. Use it as (part of) the
+/// run's observer, then [`FinalsCsv::finish`] it before the commit.
+#[derive(Debug)]
+pub struct FinalsCsv {
+    out: std::sync::Mutex<(std::io::BufWriter<std::fs::File>, Option<std::io::Error>)>,
+}
+
+impl FinalsCsv {
+    /// Creates `finals.csv` in the staged result and writes its header.
+    pub fn new(dir: &mut ResultDir) -> Result<Self, RunError> {
+        use std::io::Write as _;
+        let mut w = std::io::BufWriter::new(dir.create("finals.csv")?);
+        let names: Vec<&str> = FINALS_COLUMNS.iter().map(|c| c.name).collect();
+        let err = writeln!(w, "{}", names.join(",")).err();
+        Ok(Self {
+            out: std::sync::Mutex::new((w, err)),
+        })
+    }
+
+    /// Flushes the file to disk and stages its sidecar; the first write
+    /// error, if any, is returned here.
+    pub fn finish(self, dir: &mut ResultDir) -> Result<(), RunError> {
+        use std::io::Write as _;
+        let (mut w, err) = self
+            .out
+            .into_inner()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let path = dir.0.target().join("finals.csv");
+        let fail = |e: std::io::Error| RunError::Write {
+            path: path.clone(),
+            message: e.to_string(),
+        };
+        if let Some(e) = err {
+            return Err(fail(e));
+        }
+        w.flush().map_err(&fail)?;
+        w.get_ref().sync_all().map_err(&fail)?;
+        dir.put(
+            &columns_file("finals.csv"),
+            columns_json(&FINALS_COLUMNS).as_bytes(),
+        )
+    }
+}
+
+impl crate::Observer for FinalsCsv {
+    fn final_error(&self, index: u64, horizontal_m: f64, position_m: f64) {
+        use std::io::Write as _;
+        let mut g = self
+            .out
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if g.1.is_none() {
+            let (h, p) = (csv_num(horizontal_m), csv_num(position_m));
+            if let Err(e) = writeln!(g.0, "{index},{h},{p}") {
+                g.1 = Some(e);
+            }
+        }
+    }
+}
+
 /// Stages `rms.csv`, then `summary.json` (last: in a file-by-file commit
 /// it marks a complete result).
 pub fn write_run(dir: &mut ResultDir, sc: &Scenario, mc: &MonteCarlo) -> Result<(), RunError> {
-    let summary = serde_json::to_string_pretty(&summary_json(sc, mc)).expect("JSON serialises");
+    let summary = super::summary::RunSummary::of(sc, mc).to_json();
     dir.put("rms.csv", rms_csv(mc).as_bytes())?;
     dir.put(
         &columns_file("rms.csv"),
         columns_json(&RMS_COLUMNS).as_bytes(),
     )?;
-    dir.put("summary.json", (summary + "\n").as_bytes())
+    dir.put("summary.json", summary.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every column Earth mode writes has a unit on record (the CLI's
+    /// sidecars would otherwise fail), and no name is listed twice.
+    #[test]
+    fn every_earth_mode_column_has_a_unit() {
+        use crate::realdata::aided::{OUTAGE_COLUMNS, STATE_COLUMNS, UPDATE_COLUMNS};
+        let files: [&[&str]; 9] = [
+            &sins_logs::truth::COLUMNS,
+            &super::super::logs::SENSOR_ERROR_COLUMNS,
+            &sins_logs::imu::RATE_COLUMNS,
+            &sins_logs::imu::INCREMENT_COLUMNS,
+            &super::super::earth::GNSS_COLUMNS,
+            &sins_logs::nav::COLUMNS,
+            &sins_logs::nav::ERROR_COLUMNS,
+            &OUTAGE_COLUMNS,
+            &UPDATE_COLUMNS,
+        ];
+        for name in files.iter().copied().flatten().chain(&STATE_COLUMNS) {
+            assert!(
+                EARTH_COLUMNS.iter().any(|c| c.name == *name),
+                "`{name}` has no unit on record"
+            );
+        }
+        for (i, c) in EARTH_COLUMNS.iter().enumerate() {
+            assert!(
+                !EARTH_COLUMNS[..i].iter().any(|d| d.name == c.name),
+                "`{}` twice",
+                c.name
+            );
+        }
+        let text = format!("{}\n1,2\n", OUTAGE_COLUMNS.join(","));
+        assert!(earth_columns_json_of("outages.csv", &text).is_ok());
+        assert!(earth_columns_json_of("x.csv", "t,nonsense\n").is_err());
+    }
 }

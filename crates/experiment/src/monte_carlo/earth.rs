@@ -38,6 +38,7 @@ pub fn earth_metrics(est: &EarthNav, truth: &EarthNav) -> Metrics {
         euler_err_deg_sq: euler_err_deg_sq(&est.euler(), &truth.euler()),
         pos_var_axis: [f64::NAN; 3],
         vel_var_axis: [f64::NAN; 3],
+        att_var_deg_sq: f64::NAN,
     }
 }
 

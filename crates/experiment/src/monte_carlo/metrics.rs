@@ -64,6 +64,10 @@ pub struct Metrics {
     /// The filter's velocity variance per axis (the diagonal of `P_VV`),
     /// (m/s)².
     pub vel_var_axis: [f64; 3],
+    /// The variance of the attitude-error angle the filter claims, deg²
+    /// (from its quaternion block, [`sins_strapdown::paper::layout::attitude_variance`];
+    /// NaN without a filter).
+    pub att_var_deg_sq: f64,
 }
 
 /// The squared roll, pitch and yaw errors of `est` against `truth`, each
@@ -135,11 +139,12 @@ impl Metrics {
             euler_err_deg_sq,
             pos_var_axis: diag(0),
             vel_var_axis: diag(3),
+            att_var_deg_sq: est.att_var * (180.0 / std::f64::consts::PI).powi(2),
         }
     }
 
     /// The number of fields.
-    pub const FIELDS: usize = 21;
+    pub const FIELDS: usize = 22;
 
     /// The fields in declaration order (what a shard record stores).
     #[must_use]
@@ -167,6 +172,7 @@ impl Metrics {
             self.vel_var_axis[0],
             self.vel_var_axis[1],
             self.vel_var_axis[2],
+            self.att_var_deg_sq,
         ]
     }
 
@@ -185,6 +191,7 @@ impl Metrics {
             euler_err_deg_sq: [v[12], v[13], v[14]],
             pos_var_axis: [v[15], v[16], v[17]],
             vel_var_axis: [v[18], v[19], v[20]],
+            att_var_deg_sq: v[21],
         }
     }
 
@@ -200,6 +207,7 @@ impl Metrics {
         self.nees_pos_vel += o.nees_pos_vel;
         self.pos_err_sq_sq += o.pos_err_sq_sq;
         self.pos_var += o.pos_var;
+        self.att_var_deg_sq += o.att_var_deg_sq;
         for (a, b) in [
             (&mut self.vel_err_sq_axis, o.vel_err_sq_axis),
             (&mut self.euler_err_deg_sq, o.euler_err_deg_sq),
@@ -238,6 +246,11 @@ pub trait Observer: Sync {
     /// One recorded step of one realisation (a realisation that diverges
     /// is seen up to its last good step).
     fn step(&self, _record: &StepRecord) {}
+    /// The final position errors of a kept realisation, m (horizontal —
+    /// north, east — and 3-D): called once per kept realisation, in index
+    /// order, as its group enters the statistics (by `run` and by a merge
+    /// of shards, not by a shard's run).
+    fn final_error(&self, _index: u64, _horizontal_m: f64, _position_m: f64) {}
 }
 
 /// An observer that does nothing.

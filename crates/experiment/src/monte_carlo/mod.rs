@@ -96,6 +96,10 @@ pub struct Row {
     pub sigma_vel: f64,
     /// The filter's mean velocity σ per axis, m/s.
     pub sigma_vel_axis: [f64; 3],
+    /// The filter's mean attitude σ, `√(mean E‖δθ‖²)` of its quaternion
+    /// block, degrees: what it claims beside `rms_att_deg`. NaN without a
+    /// filter.
+    pub sigma_att_deg: f64,
 }
 
 impl Row {
@@ -116,6 +120,7 @@ impl Row {
             sigma_pos_axis: s.pos_var_axis.map(|v| (v / m).sqrt()),
             sigma_vel: (s.vel_var_axis.iter().sum::<f64>() / m).sqrt(),
             sigma_vel_axis: s.vel_var_axis.map(|v| (v / m).sqrt()),
+            sigma_att_deg: (s.att_var_deg_sq / m).sqrt(),
         }
     }
 }
@@ -404,6 +409,16 @@ impl GroupSums {
             diverged: Vec::new(),
             finals: Vec::new(),
             hist: FinalHistogram::default(),
+        }
+    }
+
+    /// Shows the observer the final errors of group `g`'s kept
+    /// realisations (of a run of `runs`), in index order: those of its
+    /// range that did not diverge.
+    pub(crate) fn show_finals(&self, g: u64, runs: u64, observer: &dyn Observer) {
+        let kept = group_range(g, runs).filter(|i| !self.diverged.iter().any(|d| d.index == *i));
+        for (i, f) in kept.zip(&self.finals) {
+            observer.final_error(i, f[0].sqrt(), f[1].sqrt());
         }
     }
 
@@ -844,7 +859,8 @@ pub fn run(
         count: set.runs.div_ceil(GROUP),
     };
     let mut total = GroupSums::zero(rows(sc));
-    let mut fold = |_g: u64, s: GroupSums| {
+    let mut fold = |g: u64, s: GroupSums| {
+        s.show_finals(g, set.runs, observer);
         total.absorb(s);
         Ok(())
     };
@@ -911,7 +927,44 @@ mod tests {
 
 #[cfg(test)]
 mod percentile_tests {
-    use super::{FinalHistogram, FinalPercentiles};
+    use super::{Divergence, FinalHistogram, FinalPercentiles, GroupSums, Observer};
+
+    /// A group's kept realisations are its range without the diverged
+    /// ones, shown in index order with the square roots of their finals.
+    #[test]
+    fn finals_are_shown_with_the_indices_of_the_kept_realisations() {
+        struct Seen(std::sync::Mutex<Vec<(u64, f64, f64)>>);
+        impl Observer for Seen {
+            fn final_error(&self, i: u64, h: f64, p: f64) {
+                self.0.lock().unwrap().push((i, h, p));
+            }
+        }
+        let mut g = GroupSums::zero(1);
+        g.diverged = [9, 14]
+            .map(|index| Divergence {
+                index,
+                step: 3,
+                reason: "x".into(),
+            })
+            .to_vec();
+        // Group 1 of a run of 15: realisations 8 … 14, of which 9 and 14
+        // diverged.
+        g.finals = (0..5)
+            .map(|k| [f64::from(k * k), f64::from(4 * k * k)])
+            .collect();
+        let seen = Seen(std::sync::Mutex::new(Vec::new()));
+        g.show_finals(1, 15, &seen);
+        assert_eq!(
+            seen.0.into_inner().unwrap(),
+            [
+                (8, 0.0, 0.0),
+                (10, 1.0, 2.0),
+                (11, 2.0, 4.0),
+                (12, 3.0, 6.0),
+                (13, 4.0, 8.0)
+            ]
+        );
+    }
 
     fn of(finals: &[[f64; 2]]) -> FinalPercentiles {
         let mut h = FinalHistogram::default();

@@ -121,6 +121,33 @@ pub fn set_imu_part<const N: usize>(x: &mut SVector<f64, N>, f: &Vector3<f64>, w
     x.fixed_rows_mut::<3>(RATE.start).copy_from(w);
 }
 
+/// The variance of the attitude-error angle, rad², that the covariance
+/// `p_qq` of the additive quaternion `q` (scalar first, the
+/// [`QUATERNION`] block) implies: a small error `δq` rotates by
+/// `δθ = 2 M δq / |q|`, where the rows of `M` (`vec(q̂* ⊗ δq)`, `q̂ = q/|q|`)
+/// are orthonormal and orthogonal to `q̂`, so that
+///
+/// `E‖δθ‖² = 4 (tr P_qq − q̂ᵀ P_qq q̂) / |q|²`,
+///
+/// whatever the quaternion convention (the part of `δq` along `q` changes
+/// the norm, not the attitude). The quantity the filter claims beside the
+/// RMS of the attitude-error angle.
+///
+/// ```
+/// use nalgebra::{Matrix4, Vector4};
+/// use sins_strapdown::paper::layout::attitude_variance;
+/// // σ² = 1e-6 on every component of the identity quaternion: the three
+/// // vector components rotate by 2 δq each, the scalar one not at all.
+/// let v = attitude_variance(&Vector4::new(1.0, 0.0, 0.0, 0.0), &(Matrix4::identity() * 1e-6));
+/// assert!((v - 12e-6).abs() < 1e-18);
+/// ```
+#[must_use]
+pub fn attitude_variance(q: &Vector4<f64>, p_qq: &nalgebra::Matrix4<f64>) -> f64 {
+    let n2 = q.norm_squared();
+    let along = (p_qq * q).dot(q) / n2;
+    4.0 * (p_qq.trace() - along) / n2
+}
+
 /// The post-update hook of paper mode (spec step 3 of the UKF): divide the
 /// quaternion part by its norm ("additive quaternion"; the covariance is not
 /// changed). The same kernel as the batch filter's

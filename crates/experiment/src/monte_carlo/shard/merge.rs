@@ -114,6 +114,15 @@ impl Cursor {
 /// shard, and an unfinished or damaged one, each with a message naming the
 /// directory.
 pub fn merge(dirs: &[PathBuf]) -> Result<Merged, RunError> {
+    merge_observed(dirs, &crate::monte_carlo::Silent)
+}
+
+/// [`merge`], showing `observer` each kept realisation's final errors
+/// ([`crate::monte_carlo::Observer::final_error`]) in index order.
+pub fn merge_observed(
+    dirs: &[PathBuf],
+    observer: &dyn crate::monte_carlo::Observer,
+) -> Result<Merged, RunError> {
     let Some(first) = dirs.first() else {
         return Err(shard_err(Path::new("."), "no shard directories given"));
     };
@@ -228,7 +237,9 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, RunError> {
     let mut total = GroupSums::zero(nrows);
     for g in 0..h0.groups {
         let size = group_range(g, h0.runs).count() as u64;
-        total.absorb(cursors[(g % n) as usize].next(g, nrows, size)?);
+        let sums = cursors[(g % n) as usize].next(g, nrows, size)?;
+        sums.show_finals(g, h0.runs, observer);
+        total.absorb(sums);
     }
     for c in &cursors {
         if c.offset != c.end {

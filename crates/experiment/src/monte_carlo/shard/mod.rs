@@ -41,7 +41,7 @@ use serde::{Deserialize, Serialize};
 mod merge;
 mod record;
 
-pub use self::merge::{Merged, merge};
+pub use self::merge::{Merged, merge, merge_observed};
 use self::record::encode;
 
 use super::{
@@ -53,7 +53,7 @@ use crate::files::output::write_atomic;
 use crate::scenario::Scenario;
 
 /// The format named in `shard.json`.
-pub const FORMAT: &str = "sins-shard/3";
+pub const FORMAT: &str = "sins-shard/4";
 
 /// Shard `index` of `count` (`index < count`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

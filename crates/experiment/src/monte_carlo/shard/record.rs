@@ -175,6 +175,7 @@ mod tests {
                 euler_err_deg_sq: [f64::EPSILON, 3.0, f64::from(i) * 0.1],
                 pos_var_axis: [f64::NAN, 0.0, 1e-12],
                 vel_var_axis: [7.0, f64::from(-i), 2e200],
+                att_var_deg_sq: -f64::from(i),
             })
             .collect();
         let g = GroupSums {

@@ -100,6 +100,7 @@ fn estimate_of<const N: usize, const L: usize>(f: &FastUkf<N, L>, j: usize) -> E
     Estimate {
         nav: f.nav_state(j),
         cov: Some(f.leading_covariance::<6>(j)),
+        att_var: f.attitude_variance(j),
     }
 }
 

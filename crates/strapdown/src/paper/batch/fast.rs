@@ -40,7 +40,7 @@
 //! stop being finite is flagged in the [`Status`] of that step; the other
 //! lanes are not affected (their arithmetic never reads it).
 
-use nalgebra::{Quaternion, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix4, Quaternion, SMatrix, SVector, Vector3, Vector4};
 use sins_ukf::{FilterError, Process, Stage, SymmetricWeights};
 
 use super::isa::Isa;
@@ -242,6 +242,16 @@ impl<const N: usize, const L: usize> FastUkf<N, L> {
             v: Vector3::new(x(v), x(v + 1), x(v + 2)),
             q: Quaternion::new(x(q), x(q + 1), x(q + 2), x(q + 3)),
         }
+    }
+
+    /// Lane `j`'s attitude-error variance, rad²
+    /// ([`crate::paper::layout::attitude_variance`]).
+    #[must_use]
+    pub fn attitude_variance(&self, j: usize) -> f64 {
+        let q0 = QUATERNION.start;
+        let q = Vector4::from_fn(|i, _| self.b.x[q0 + i].0[j]);
+        let p = Matrix4::from_fn(|r, c| self.cov(j, q0 + r, q0 + c));
+        crate::paper::layout::attitude_variance(&q, &p)
     }
 
     /// Lane `j`'s covariance (both triangles).

@@ -125,14 +125,18 @@ pub struct PaperFilter {
     pub initial: InitialSettings,
 }
 
-/// One lane's estimate: the navigation state and the covariance of
-/// position and velocity (`None` without a filter).
+/// One lane's estimate: the navigation state, the covariance of position
+/// and velocity (`None` without a filter) and the attitude-error variance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Estimate {
     /// Position, velocity, attitude.
     pub nav: NavState,
     /// The 6 × 6 covariance of `(r, V)`.
     pub cov: Option<Matrix6<f64>>,
+    /// The variance of the attitude-error angle the filter claims, rad²
+    /// ([`crate::paper::layout::attitude_variance`] of its quaternion
+    /// block); NaN without a filter.
+    pub att_var: f64,
 }
 
 /// Independent realisations of one [`PaperFilter`], stepped together.

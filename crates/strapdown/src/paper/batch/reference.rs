@@ -7,7 +7,7 @@ use sins_ukf::{Cov, Filter, FilterError, Measurement, Process};
 use super::{Estimate, PaperBatch, PaperFilter};
 use crate::mechanization::{Integrator, NavState};
 use crate::paper::initial::{LaneStart, initial_estimate};
-use crate::paper::layout::{State16, imu_part, nav_state};
+use crate::paper::layout::{QUATERNION, State16, attitude_variance, imu_part, nav_state};
 use crate::paper::measurement::ImuMeasurement;
 use crate::paper::process::StrapdownProcess;
 
@@ -82,13 +82,21 @@ where
 
     fn estimate(&self, lane: usize) -> Estimate {
         match &self.filters[lane] {
-            Some(f) => Estimate {
-                nav: nav_state(f.state()),
-                cov: Some(f.covariance().fixed_view::<6, 6>(0, 0).into_owned()),
-            },
+            Some(f) => {
+                let q = QUATERNION.start;
+                Estimate {
+                    nav: nav_state(f.state()),
+                    cov: Some(f.covariance().fixed_view::<6, 6>(0, 0).into_owned()),
+                    att_var: attitude_variance(
+                        &f.state().fixed_rows::<4>(q).into_owned(),
+                        &f.covariance().fixed_view::<4, 4>(q, q).into_owned(),
+                    ),
+                }
+            }
             None => Estimate {
                 nav: NavState::nan(),
                 cov: None,
+                att_var: f64::NAN,
             },
         }
     }
@@ -159,6 +167,7 @@ impl PaperBatch for StrapdownBatch {
         Estimate {
             nav: self.lanes[lane].0,
             cov: None,
+            att_var: f64::NAN,
         }
     }
 
