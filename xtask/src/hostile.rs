@@ -966,9 +966,23 @@ pub fn hostile(root: &Path, report: &Path, quick: bool) -> Result<()> {
         }))
         .map(|l| l + "\n")
         .collect();
+    let semicolons = text.replace(',', ";");
+    let quoted: String = text
+        .lines()
+        .map(|l| {
+            let cells: Vec<String> = l.split(',').map(|c| format!("\"{c}\"")).collect();
+            cells.join(",") + "\n"
+        })
+        .collect();
     for (label, bytes) in [
         ("CRLF line ends", crlf.into_bytes()),
         ("Unix-epoch stamps", unix.into_bytes()),
+        (
+            "a byte-order mark",
+            [b"\xef\xbb\xbf".as_slice(), &paper_imu].concat(),
+        ),
+        ("semicolons", semicolons.into_bytes()),
+        ("every field quoted", quoted.into_bytes()),
         (
             "a comment line",
             [b"# logged on a bench\n".as_slice(), &paper_imu].concat(),
