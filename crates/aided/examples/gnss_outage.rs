@@ -1,8 +1,10 @@
 //! A loosely coupled GNSS/INS on a simulated two-minute drive: the
 //! error-state EKF with 15 states through [`Navigator`], an IMU at 100 Hz
 //! with constant biases, GNSS position and velocity at 1 Hz through a lever
-//! arm, and a 20 s outage — the drift at its end against the filter's own
-//! 3σ, and the gyro bias the filter learnt.
+//! arm, and a 20 s outage from 80 s — the drift at its last withheld epoch
+//! (99 s) against the filter's own 3σ, and the gyro bias the filter learnt.
+//! The IMU and the fixes carry no noise (only the biases), so the example
+//! is deterministic; the filter still assumes a MEMS IMU's noise.
 //!
 //! ```sh
 //! cargo run --release -p sins-aided --example gnss_outage

@@ -55,7 +55,8 @@ pub fn log_rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
 /// in `[0, π]`.
 ///
 /// Neither argument needs to be unit: the formula depends only on the
-/// direction of `δ`, so normalising `q̂` (as the spec says) changes nothing.
+/// direction of `δ`, so normalising `q̂` (as algorithm §1 does) changes
+/// nothing.
 /// The sign of either quaternion does not matter (double cover). Returns
 /// `NaN` if either quaternion is zero or not finite.
 ///

@@ -33,7 +33,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the scenario's Monte Carlo; write DIR/summary.json and DIR/rms.csv.
+    /// Run the scenario's Monte Carlo; write DIR/summary.json, DIR/rms.csv
+    /// and DIR/finals.csv (each realisation's final position error).
     Run {
         /// The scenario file.
         scenario: PathBuf,
@@ -74,8 +75,8 @@ enum Command {
         shard: Option<sins_experiment::Shard>,
     },
     /// Merge the N shard directories of one run (`sins run --shard K/N`, any
-    /// order) into OUT/rms.csv, OUT/summary.json and OUT/scenario.toml: the
-    /// bytes of the unsplit run, timing aside.
+    /// order) into OUT/rms.csv, OUT/finals.csv, OUT/summary.json and
+    /// OUT/scenario.toml: the bytes of the unsplit run, timing aside.
     Merge {
         /// The shard directories.
         #[arg(required = true)]
@@ -221,7 +222,8 @@ enum Command {
         max_yaw_sigma_deg: f64,
     },
     /// Figures of a `run` result: DIR/rms.png and .svg (RMS of position per
-    /// axis and 3-D, velocity and attitude against time) and, when the run
+    /// axis and 3-D, velocity and attitude against time, each with the
+    /// filter's mean σ where the run had a filter) and, when the run
     /// had a filter, DIR/nees.png and .svg (the average position NEES with
     /// its 95 % and 99.9 % bands). Each figure is drawn privately and
     /// renamed into place.

@@ -72,8 +72,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .expect("realisations");
     println!(
-        "{} final errors seen; the largest, {:.3} m, is realisation {} (`sins simulate \
-         --realization {}` writes its logs)",
+        "{} final errors seen; the largest, {:.3} m, is realisation {} (with this scenario \
+         saved as example.toml, `sins simulate example.toml --out DIR --realization {}` writes \
+         its truth and IMU logs)",
         finals.len(),
         worst.1,
         worst.0,

@@ -18,7 +18,11 @@
 //!   error (3-D and per axis), velocity error and attitude-error angle per
 //!   recorded step, `RMS(t) = √((1/M) Σ_m |e_m(t)|²)`; the average NEES of
 //!   position (3 dof) and of position with velocity (6 dof), with the 95 %
-//!   χ² bounds for `M·dof`; the wall time of the Monte Carlo loop.
+//!   χ² bounds for `M·dof`; the filter's mean σ beside each RMS (position,
+//!   velocity, and the attitude from the quaternion block,
+//!   `sins_strapdown::paper::layout::attitude_variance`); each kept
+//!   realisation's final errors ([`Observer::final_error`], `finals.csv`)
+//!   and their CEP50/95, SEP50/95; the wall time of the Monte Carlo loop.
 //! * **Files** ([`files`]): CSV tables in, result files out (staged in a
 //!   private directory and committed as a whole, [`output::ResultDir`]), and `simulate` / `navigate` / `allan`,
 //!   which walk the same loop as `run`.

@@ -434,3 +434,32 @@ fn the_common_noise_path_gives_every_rate_the_same_noise() {
     let p = problems("[sensor]\nnoise_path = \"sometimes\"\n");
     assert!(p[0].starts_with("sensor.noise_path"), "{p:?}");
 }
+
+/// With an integrator whose error the filter's model covers (`rk4`: the
+/// position NEES near 3), the attitude σ the filter claims from its
+/// quaternion block is the attitude error it makes: 40 realisations of a
+/// 3-dof angle estimate the RMS to about √(2/120) ≈ 13 % in the square,
+/// 6.5 % in the RMS, so a ratio outside [0.77, 1.3] (about 3.5 standard
+/// errors) would mean a wrong σ (the factor 4 or the norm direction
+/// mistaken would give 2 or more). Fixed seed: the ratio is 0.94.
+#[test]
+fn the_attitude_sigma_matches_the_attitude_error_of_a_consistent_filter() {
+    let sc = scenario(
+        "name = \"att\"\nduration_s = 5.0\nruns = 40\nseed = 2012\n[filter]\nintegrator = \"rk4\"\n",
+    );
+    let mc = run(&sc, RunOptions::default(), &Silent).unwrap();
+    let last = mc.rows.last().unwrap();
+    let ratio = last.rms_att_deg / last.sigma_att_deg;
+    assert!(
+        (0.77..1.3).contains(&ratio),
+        "attitude RMS {} deg against σ {} deg",
+        last.rms_att_deg,
+        last.sigma_att_deg
+    );
+    // And the position NEES says the filter is consistent at all.
+    assert!(
+        (1.5..6.0).contains(&last.nees_pos),
+        "NEES {}",
+        last.nees_pos
+    );
+}

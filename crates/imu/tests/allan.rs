@@ -221,8 +221,9 @@ fn random_walk_gives_k_from_the_half_slope() {
 
 #[test]
 fn gauss_markov_peaks_at_the_known_fraction_of_sigma() {
-    // Theory notes §4.3: a first-order Gauss–Markov process alone has an
-    // Allan deviation that peaks at 0.617 σ at T ≈ 1.89 τ_c.
+    // A first-order Gauss–Markov process alone has an Allan deviation that
+    // peaks at 0.617 σ at T ≈ 1.89 τ_c (the correlated-noise case of
+    // IEEE Std 952-1997, annex C); computed here from its autocovariance.
     let (sigma, tau_c, dt): (f64, f64, f64) = (1.0, 50.0, 0.05);
     let phi = (-dt / tau_c).exp();
     let (mut best, mut best_tau) = (0.0, 0.0);

@@ -26,7 +26,8 @@ fn datasheet_units_convert_to_si() {
         si(Triad::Gyro, "noise_density_dps_rthz", 0.05),
         8.726_646_259_971_648e-4
     );
-    // 4.2 °/√h = 4.2/60 °/s/√Hz ≈ 1.22e-3 rad/s/√Hz (theory notes §2.1).
+    // 4.2 °/√h = 4.2/60 °/s/√Hz (√(1 h) = √3600 s = 60 √s)
+    // ≈ 1.22e-3 rad/s/√Hz.
     assert_relative_eq!(
         si(Triad::Gyro, "noise_density_deg_rth", 4.2),
         4.2 / 60.0 * deg
@@ -45,7 +46,8 @@ fn datasheet_units_convert_to_si() {
         si(Triad::Accel, "noise_density_ug_rthz", 400.0),
         400e-6 * 9.806_65
     );
-    // 1 mg/√Hz = 0.5884 m/s/√h (theory notes §4.2)
+    // 1 mg/√Hz = 9.80665e-3 m/s²/√Hz = 9.80665e-3 × 60 m/s/√h
+    // = 0.5884 m/s/√h.
     assert_relative_eq!(
         si(Triad::Accel, "noise_density_mg_rthz", 1.0) * 60.0,
         0.588_399,

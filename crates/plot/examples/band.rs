@@ -1,6 +1,6 @@
-//! A chart as `sins plot` draws them: an RMS with its 95 % band, a dashed
-//! σ, a shaded interval of time and a horizontal band, written as PNG and
-//! SVG.
+//! A chart of the kind the sins reports draw: an RMS with its 95 % band
+//! shaded, a dashed σ, a shaded interval of time (an outage) and a
+//! horizontal band (a tolerance), written as PNG and SVG.
 //!
 //! ```sh
 //! cargo run --release -p sins-plot --example band            # into the temporary directory

@@ -611,7 +611,9 @@ fn nis_is_returned_with_the_innovation() {
 
 #[test]
 fn chi_square_bounds_match_the_table() {
-    // Bar-Shalom et al., as tabulated in the project's theory notes (N = 50).
+    // The two-sided 95 % bounds of an average NEES over N = 50 runs:
+    // χ²(0.025, 0.975; 50·n)/50 (Bar-Shalom, Li & Kirubarajan, Estimation
+    // with Applications to Tracking and Navigation, 2001: the NEES test).
     for (n, lo, hi) in [
         (1, 0.647, 1.428),
         (3, 2.360, 3.716),

@@ -604,7 +604,8 @@ fn columns_json_from(file: &str, text: &str, table: &[Column]) -> Result<String,
 }
 
 /// A CSV's sidecar `NAME.columns.json`: its columns in order, each with
-/// `name`, `unit` (SI; `1` dimensionless) and `meaning`.
+/// `name`, `unit` (SI unless the name says otherwise, as `_deg`, `_mg`,
+/// `_ppm`; `1` dimensionless) and `meaning`.
 #[must_use]
 pub fn columns_json(cols: &[Column]) -> String {
     let list: Vec<serde_json::Value> = cols

@@ -30,7 +30,7 @@ pub struct RunSummary {
     pub filter: FilterSummary,
     /// The Earth model.
     pub earth: EarthSummary,
-    /// How the truth was made (`analytic`, `integrated`).
+    /// How the truth was made (`analytic` or `same_discretisation`).
     pub truth: String,
     /// The sensor.
     pub sensor: SensorSummary,
@@ -54,7 +54,7 @@ pub struct FilterSummary {
     pub kind: String,
     /// State dimension.
     pub states: usize,
-    /// `paper`, `rk4` or `exact`.
+    /// `paper`, `heun` or `rk4`.
     pub integrator: String,
 }
 

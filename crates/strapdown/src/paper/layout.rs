@@ -124,10 +124,10 @@ pub fn set_imu_part<const N: usize>(x: &mut SVector<f64, N>, f: &Vector3<f64>, w
 /// The variance of the attitude-error angle, rad², that the covariance
 /// `p_qq` of the additive quaternion `q` (scalar first, the
 /// [`QUATERNION`] block) implies: a small error `δq` rotates by
-/// `δθ = 2 M δq / |q|`, where the rows of `M` (`vec(q̂* ⊗ δq)`, `q̂ = q/|q|`)
-/// are orthonormal and orthogonal to `q̂`, so that
+/// `δθ = 2 M δq / |q|`, where `M δq = vec(u* ⊗ δq)` with `u = q/|q|`; the
+/// rows of `M` are orthonormal and orthogonal to `u`, so that
 ///
-/// `E‖δθ‖² = 4 (tr P_qq − q̂ᵀ P_qq q̂) / |q|²`,
+/// `E‖δθ‖² = 4 (tr P_qq − uᵀ P_qq u) / |q|²`,
 ///
 /// whatever the quaternion convention (the part of `δq` along `q` changes
 /// the norm, not the attitude). The quantity the filter claims beside the
@@ -148,7 +148,8 @@ pub fn attitude_variance(q: &Vector4<f64>, p_qq: &nalgebra::Matrix4<f64>) -> f64
     4.0 * (p_qq.trace() - along) / n2
 }
 
-/// The post-update hook of paper mode (spec step 3 of the UKF): divide the
+/// The post-update hook of paper mode (step 3 of the UKF, algorithm §5 in
+/// `docs/algorithm.md`): divide the
 /// quaternion part by its norm ("additive quaternion"; the covariance is not
 /// changed). The same kernel as the batch filter's
 /// ([`sins_attitude::real::normalised`]); a zero quaternion becomes NaN,
