@@ -544,6 +544,11 @@ fn sweep_files_with_mistakes_get_clear_errors() {
         ),
         ("[sweep.grid]\ndt_s = 0.01\n", "must be an array"),
         ("[sweep.grid]\ndt_s = []\n", "is empty"),
+        // An empty table is a mistake named by its key, not dropped.
+        (
+            "[sweep.grid]\ndt_s = [0.01]\nsensor = {}\n",
+            "sweep.grid.sensor",
+        ),
         ("[sweep.grid]\ndt_s = [0.01, -1.0]\n", "point p001"),
         ("[sweep.grid]\nnot_a_key = [1]\n", "not_a_key"),
         (

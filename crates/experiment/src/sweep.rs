@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Problem, RunError, ScenarioError};
 use crate::monte_carlo::shard::{Merged, Shard, body, merge};
-use crate::scenario::{Overrides, Scenario, load};
+use crate::scenario::{Overrides, Scenario, leaves, load};
 
 /// The most points a sweep may have.
 pub const MAX_POINTS: usize = 100_000;
@@ -64,21 +64,6 @@ fn invalid(path: &Path, key: &str, message: &str) -> ScenarioError {
     ScenarioError::Invalid {
         path: path.to_owned(),
         problems: vec![Problem::new(key, message)],
-    }
-}
-
-/// The leaves of a table as dotted keys (arrays are leaves).
-fn flatten(t: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
-    for (k, v) in t {
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        match v {
-            toml::Value::Table(sub) => flatten(sub, &key, out),
-            v => out.push((key, v.clone())),
-        }
     }
 }
 
@@ -181,8 +166,7 @@ impl Sweep {
     }
 
     fn grid(path: &Path, g: &toml::Table) -> Result<(Vec<String>, Vec<Point>), ScenarioError> {
-        let mut axes = Vec::new();
-        flatten(g, "", &mut axes);
+        let mut axes = leaves(g);
         axes.sort_by(|a, b| a.0.cmp(&b.0));
         let mut n: usize = 1;
         let mut values = Vec::new();
@@ -267,8 +251,7 @@ impl Sweep {
                     &format!("`{name}` names two points"),
                 ));
             }
-            let mut values = Vec::new();
-            flatten(&t, "", &mut values);
+            let values = leaves(&t);
             for (key, _) in &values {
                 if !keys.contains(key) {
                     keys.push(key.clone());

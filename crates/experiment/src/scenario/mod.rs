@@ -290,8 +290,10 @@ impl Scenario {
             .to_toml()
             .parse()
             .expect("the resolved scenario is TOML");
-        let mut lines = Vec::new();
-        flatten(&resolved, "", &mut lines);
+        let lines: Vec<(String, String)> = leaves(&resolved)
+            .into_iter()
+            .map(|(k, v)| (k, v.to_string()))
+            .collect();
         let width = lines
             .iter()
             .map(|(k, v)| k.len() + v.len() + 3)
@@ -614,17 +616,25 @@ impl Scenario {
     }
 }
 
-/// The leaves of a TOML table as `(dotted key, value)`, arrays whole.
-fn flatten(t: &toml::Table, prefix: &str, out: &mut Vec<(String, String)>) {
-    for (k, v) in t {
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        match v {
-            toml::Value::Table(sub) if !sub.is_empty() => flatten(sub, &key, out),
-            v => out.push((key, v.to_string())),
+/// The leaves of a TOML table as `(dotted key, value)` in the table's
+/// order: arrays whole, and an empty table a leaf of its own (so that it
+/// is seen, not silently dropped). `sins check --explain` and the sweep
+/// files read tables through it.
+pub(crate) fn leaves(t: &toml::Table) -> Vec<(String, toml::Value)> {
+    fn walk(t: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                toml::Value::Table(sub) if !sub.is_empty() => walk(sub, &key, out),
+                v => out.push((key, v.clone())),
+            }
         }
     }
+    let mut out = Vec::new();
+    walk(t, "", &mut out);
+    out
 }
