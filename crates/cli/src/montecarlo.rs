@@ -438,14 +438,34 @@ pub fn sweep_collect(path: &Path, out: &Path) -> ExitCode {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let merged = match sw.merge_all(out) {
+    // Each point's result is staged before its merge, which streams its
+    // finals.csv; none is committed unless every point merged.
+    let mut staged = Vec::with_capacity(sw.points().len());
+    for p in 0..sw.points().len() {
+        match staged_run(&sw.result_dir(out, p)) {
+            Ok((dir, finals)) => staged.push((
+                dir,
+                Observed {
+                    bar: bar(true, 0, ""),
+                    finals,
+                },
+            )),
+            Err(code) => return code,
+        }
+    }
+    let observers: Vec<&dyn sins_experiment::Observer> = staged
+        .iter()
+        .map(|(_, o)| o as &dyn sins_experiment::Observer)
+        .collect();
+    let merged = match sw.merge_all_observed(out, &observers) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    for (p, m) in merged.iter().enumerate() {
+    drop(observers);
+    for (p, (m, (dir, observer))) in merged.iter().zip(staged).enumerate() {
         let name = &sw.points()[p].name;
         match m {
             Ok(m) if m.mc.first_non_finite().is_some() => eprintln!(
@@ -453,16 +473,14 @@ pub fn sweep_collect(path: &Path, out: &Path) -> ExitCode {
                  empty and no result is written for it"
             ),
             Ok(m) => {
-                // A point's result has no finals.csv: `sins merge` of its
-                // shards writes one.
-                let dir = sw.result_dir(out, p);
-                let staged = match stage(&dir, output::kind::RUN) {
-                    Ok(d) => d,
-                    Err(code) => return code,
-                };
-                if let Err(code) =
-                    write_result(&m.scenario, &m.scenario_toml, &m.mc, (staged, None), &dir)
-                {
+                let at = sw.result_dir(out, p);
+                if let Err(code) = write_result(
+                    &m.scenario,
+                    &m.scenario_toml,
+                    &m.mc,
+                    (dir, Some(observer.finals)),
+                    &at,
+                ) {
                     return code;
                 }
             }

@@ -473,11 +473,12 @@ fn a_sweep_run_as_separate_processes_collects_to_the_single_runs() {
             "--quiet",
         ]);
         let res = out.join(p).join("result");
-        assert!(
-            std::fs::read(single.join("rms.csv")).unwrap()
-                == std::fs::read(res.join("rms.csv")).unwrap(),
-            "{p}: rms.csv differs from the single run"
-        );
+        for f in ["rms.csv", "finals.csv"] {
+            assert!(
+                std::fs::read(single.join(f)).unwrap() == std::fs::read(res.join(f)).unwrap(),
+                "{p}: {f} differs from the single run"
+            );
+        }
         assert_eq!(
             summary_without_timing(&single),
             summary_without_timing(&res)
@@ -548,6 +549,10 @@ fn sweep_files_with_mistakes_get_clear_errors() {
         (
             "[sweep.grid]\ndt_s = [0.01]\nsensor = {}\n",
             "sweep.grid.sensor",
+        ),
+        (
+            "[[sweep.points]]\ndt_s = 0.01\nsensor = {}\n",
+            "sweep.points[0].sensor",
         ),
         ("[sweep.grid]\ndt_s = [0.01, -1.0]\n", "point p001"),
         ("[sweep.grid]\nnot_a_key = [1]\n", "not_a_key"),

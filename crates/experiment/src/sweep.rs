@@ -23,7 +23,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Problem, RunError, ScenarioError};
-use crate::monte_carlo::shard::{Merged, Shard, body, merge};
+use crate::monte_carlo::shard::{Merged, Shard, body, merge_observed};
 use crate::scenario::{Overrides, Scenario, leaves, load};
 
 /// The most points a sweep may have.
@@ -252,7 +252,14 @@ impl Sweep {
                 ));
             }
             let values = leaves(&t);
-            for (key, _) in &values {
+            for (key, v) in &values {
+                if matches!(v, toml::Value::Table(_)) {
+                    return Err(invalid(
+                        path,
+                        &format!("{k}.{key}"),
+                        "is an empty table: give the values it should set",
+                    ));
+                }
                 if !keys.contains(key) {
                     keys.push(key.clone());
                 }
@@ -367,6 +374,20 @@ impl Sweep {
     /// (the file was edited after the tasks ran) — is an error; a point
     /// whose every realisation diverged is its own `Err` in the list.
     pub fn merge_all(&self, out: &Path) -> Result<Vec<Result<Merged, RunError>>, RunError> {
+        let silent = vec![
+            &crate::monte_carlo::Silent as &dyn crate::monte_carlo::Observer;
+            self.points.len()
+        ];
+        self.merge_all_observed(out, &silent)
+    }
+
+    /// [`Sweep::merge_all`], showing `observers[p]` point `p`'s final
+    /// errors ([`crate::merge_observed`]).
+    pub fn merge_all_observed(
+        &self,
+        out: &Path,
+        observers: &[&dyn crate::monte_carlo::Observer],
+    ) -> Result<Vec<Result<Merged, RunError>>, RunError> {
         let mut all = Vec::with_capacity(self.points.len());
         for p in 0..self.points.len() {
             let dirs: Vec<PathBuf> = (0..self.shards)
@@ -376,7 +397,11 @@ impl Sweep {
                 path: self.path.clone(),
                 message: e.to_string(),
             })?;
-            match merge(&dirs) {
+            let observer = observers
+                .get(p)
+                .copied()
+                .unwrap_or(&crate::monte_carlo::Silent);
+            match merge_observed(&dirs, observer) {
                 Ok(m) => {
                     if body(&m.scenario_toml) != want.resolved_toml() {
                         return Err(RunError::Shard {

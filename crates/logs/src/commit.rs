@@ -50,6 +50,9 @@ pub struct Staged {
     target: PathBuf,
     stage: PathBuf,
     whole: bool,
+    /// The names a result of this kind may hold ([`Staged::new`]'s `known`),
+    /// to check again at the commit.
+    known: Vec<String>,
     files: Vec<OsString>,
     done: bool,
 }
@@ -138,6 +141,7 @@ impl Staged {
             target,
             stage,
             whole,
+            known: known.iter().map(|k| (*k).to_owned()).collect(),
             files: Vec::new(),
             done: false,
         })
@@ -185,6 +189,15 @@ impl Staged {
     pub fn commit(mut self) -> std::io::Result<Commit> {
         if let Ok(d) = std::fs::File::open(&self.stage) {
             let _ = d.sync_all();
+        }
+        // The choice is made again now: a command may run for hours between
+        // `new` and here, and someone may have put files of their own into
+        // the target meanwhile — those must not be swapped away.
+        if self.whole && std::fs::symlink_metadata(&self.target).is_ok_and(|m| m.is_dir()) {
+            let known: Vec<&str> = self.known.iter().map(String::as_str).collect();
+            if !own_result(&self.target, &known)? || holds_cwd(&self.target) {
+                self.whole = false;
+            }
         }
         let how = if self.whole {
             self.commit_whole()?;
@@ -296,7 +309,8 @@ fn leftover_pid(name: &str) -> Option<(u32, bool)> {
 }
 
 /// Whether the process that left `path` is gone (Linux: no `/proc/PID`;
-/// elsewhere: the leftover is older than a day).
+/// elsewhere: neither it nor anything directly in it has changed for a
+/// day — a live run's stage holds a file it keeps writing, `finals.csv`).
 fn abandoned(pid: u32, path: &Path) -> bool {
     if pid == std::process::id() {
         return false;
@@ -305,11 +319,22 @@ fn abandoned(pid: u32, path: &Path) -> bool {
     if proc.join("self").exists() {
         return !proc.join(pid.to_string()).exists();
     }
-    std::fs::symlink_metadata(path)
-        .and_then(|m| m.modified())
-        .ok()
-        .and_then(|t| t.elapsed().ok())
-        .is_some_and(|age| age.as_secs() > 86_400)
+    let age = |p: &Path| {
+        std::fs::symlink_metadata(p)
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+    };
+    let mut youngest = age(path);
+    if let Ok(entries) = std::fs::read_dir(path) {
+        for e in entries.flatten() {
+            youngest = match (youngest, age(&e.path())) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+        }
+    }
+    youngest.is_some_and(|age| age.as_secs() > 86_400)
 }
 
 /// Removes the leftovers of killed processes in `dir`: staging directories
@@ -429,6 +454,35 @@ mod tests {
         let mut s = Staged::new(&t, &["a.csv"]).unwrap();
         assert!(s.write("../escape", b"x").is_err());
         assert!(s.write(".hidden", b"x").is_err());
+    }
+
+    /// A target that someone filled with files of their own while the
+    /// command ran is committed file by file: their files stay.
+    #[test]
+    fn files_added_to_the_target_during_a_run_are_kept() {
+        for existed in [false, true] {
+            let d = dir(&format!("during-{existed}"));
+            let t = d.join("out");
+            if existed {
+                let mut s = Staged::new(&t, &["a.csv"]).unwrap();
+                s.write("a.csv", b"0\n").unwrap();
+                s.commit().unwrap();
+            }
+            let mut s = Staged::new(&t, &["a.csv", "b.csv"]).unwrap();
+            let mut f = s.create("b.csv").unwrap();
+            f.write_all(b"streamed\n").unwrap();
+            drop(f);
+            s.write("a.csv", b"1\n").unwrap();
+            std::fs::create_dir_all(&t).unwrap();
+            std::fs::write(t.join("notes.txt"), b"mine").unwrap();
+            assert_eq!(s.commit().unwrap(), Commit::FileByFile);
+            assert_eq!(std::fs::read(t.join("notes.txt")).unwrap(), b"mine");
+            assert_eq!(std::fs::read(t.join("a.csv")).unwrap(), b"1\n");
+            assert_eq!(std::fs::read(t.join("b.csv")).unwrap(), b"streamed\n");
+            // Nothing left beside or inside the target.
+            assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+            assert_eq!(std::fs::read_dir(&t).unwrap().count(), 3);
+        }
     }
 
     #[test]

@@ -77,11 +77,13 @@ fn too_many(n: usize, path: &Path) -> Result<(), LogError> {
 pub fn read(path: &Path) -> Result<GnssLog, LogError> {
     let mut f =
         BufReader::new(File::open(path).map_err(|e| LogError::at(path, None, e.to_string()))?);
-    let first = f
-        .fill_buf()
-        .map_err(|e| LogError::at(path, None, e.to_string()))?
-        .first()
-        .copied();
+    let io = |e: std::io::Error| LogError::at(path, None, e.to_string());
+    // A byte-order mark is not part of the text: the format is told from
+    // what follows it.
+    if f.fill_buf().map_err(io)?.starts_with(b"\xef\xbb\xbf") {
+        f.consume(3);
+    }
+    let first = f.fill_buf().map_err(io)?.first().copied();
     let (format, base, records) = if first == Some(b'%') {
         let r = crate::rtklib::PosReader::new(f, path)?;
         let mut records = Vec::new();

@@ -14,7 +14,8 @@
 //!
 //! CSV inputs may carry a UTF-8 byte-order mark, quoted fields (split by
 //! csv-core) and `;` or tab delimiters (the header line's); lines starting
-//! with `#` or `%` are comments.
+//! with `#` or `%` are comments — except that a GNSS log whose first line
+//! starts with `%` is an RTKLIB `.pos` (its header).
 //!
 //! Every reader streams (a record at a time; a file of any size needs no
 //! more memory than one line, which is bounded by [`MAX_LINE`]) and checks

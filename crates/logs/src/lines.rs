@@ -100,29 +100,53 @@ impl<R: BufRead> Lines<R> {
 }
 
 /// The delimiter of a CSV line: `,` or `;` if the line holds one (in that
-/// order), a tab if it holds one and a field between tabs is not a number
-/// (a header, not a whitespace-separated record); `None` otherwise.
+/// order), a tab if it holds one and is not a line of numbers separated by
+/// whitespace (tabs, spaces or both: a KF-GINS record); `None` otherwise.
 pub(crate) fn csv_delimiter(text: &str) -> Option<char> {
     if text.contains(',') {
         Some(',')
     } else if text.contains(';') {
         Some(';')
-    } else if text.contains('\t')
-        && text
-            .split('\t')
-            .any(|f| !f.trim().is_empty() && f.trim().parse::<f64>().is_err())
-    {
+    } else if text.contains('\t') && !text.split_whitespace().all(|f| f.parse::<f64>().is_ok()) {
         Some('\t')
     } else {
         None
     }
 }
 
+/// A csv-core reader for one line: a record ends only at the line's end
+/// (a `\r` inside a line is data, not a record's end).
+fn reader(delim: u8) -> csv_core::Reader {
+    csv_core::ReaderBuilder::new()
+        .delimiter(delim)
+        .terminator(csv_core::Terminator::Any(b'\n'))
+        .build()
+}
+
 thread_local! {
     /// The csv-core reader of the last delimiter used on this thread and
     /// its field buffer (built once, reset per line).
     static SPLITTER: std::cell::RefCell<(u8, csv_core::Reader, Vec<u8>)> =
-        std::cell::RefCell::new((b',', csv_core::Reader::new(), Vec::new()));
+        std::cell::RefCell::new((b',', reader(b','), Vec::new()));
+}
+
+/// The field `parsed` csv-core read from the raw text `raw` (its bytes in
+/// the line, the delimiter excluded), as the readers take it: trimmed; a
+/// field quoted after leading spaces (`, "fx"`, which CSV leaves as it is)
+/// unquoted; a raw field that opens a quote and does not end with it
+/// (`"1.5"e3`, which csv-core would read as `1.5e3`) given raw, so that it
+/// is refused as the number or name it is not.
+fn field_of<'a>(raw: &'a str, parsed: &'a str) -> std::borrow::Cow<'a, str> {
+    let trimmed = raw.trim();
+    if trimmed.starts_with('"') && !(trimmed.len() >= 2 && trimmed.ends_with('"')) {
+        return trimmed.into();
+    }
+    let f = parsed.trim();
+    // csv-core unquotes a field only when the quote is its first byte.
+    match f.strip_prefix('"').and_then(|g| g.strip_suffix('"')) {
+        Some(inner) if !raw.starts_with('"') => inner.replace("\"\"", "\"").into(),
+        _ => f.into(),
+    }
 }
 
 /// Calls `each(i, field)` for the fields of one CSV line split at `delim`
@@ -144,44 +168,61 @@ pub(crate) fn split_csv<E>(
         return Ok(());
     }
     let delim = u8::try_from(delim).unwrap_or(b',');
-    SPLITTER.with(|cell| {
-        let mut guard = cell.borrow_mut();
-        let (d, rdr, buf) = &mut *guard;
-        if *d != delim {
-            *rdr = csv_core::ReaderBuilder::new().delimiter(delim).build();
-            *d = delim;
-        }
-        rdr.reset();
-        // An unquoted field is never longer than its line.
-        if buf.len() < text.len() + 1 {
-            buf.resize(text.len() + 1, 0);
-        }
-        let mut input = text.as_bytes();
-        let (mut at, mut i) = (0, 0);
-        loop {
-            let (res, nin, nout) = rdr.read_field(input, &mut buf[at..]);
-            input = &input[nin..];
-            at += nout;
-            match res {
-                csv_core::ReadFieldResult::InputEmpty | csv_core::ReadFieldResult::OutputFull => {
-                    if res == csv_core::ReadFieldResult::OutputFull {
-                        let n = buf.len();
-                        buf.resize(2 * n, 0);
-                    }
-                }
-                csv_core::ReadFieldResult::Field { record_end } => {
-                    let field = String::from_utf8_lossy(&buf[..at]);
-                    each(i, field.trim())?;
-                    i += 1;
-                    at = 0;
-                    if record_end {
-                        return Ok(());
-                    }
-                }
-                csv_core::ReadFieldResult::End => return Ok(()),
+    SPLITTER.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut guard) => {
+            let (d, rdr, buf) = &mut *guard;
+            if *d != delim {
+                *rdr = reader(delim);
+                *d = delim;
             }
+            split_quoted(text, rdr, buf, &mut each)
         }
+        // Called from inside a caller's `each` (no reader does): a reader
+        // of its own.
+        Err(_) => split_quoted(text, &mut reader(delim), &mut Vec::new(), &mut each),
     })
+}
+
+/// [`split_csv`] of a line with quotes, through csv-core.
+fn split_quoted<E>(
+    text: &str,
+    rdr: &mut csv_core::Reader,
+    buf: &mut Vec<u8>,
+    each: &mut impl FnMut(usize, &str) -> Result<(), E>,
+) -> Result<(), E> {
+    rdr.reset();
+    // An unquoted field is never longer than its line.
+    if buf.len() < text.len() + 1 {
+        buf.resize(text.len() + 1, 0);
+    }
+    let mut input = text.as_bytes();
+    let (mut at, mut i, mut start) = (0, 0, 0);
+    loop {
+        let (res, nin, nout) = rdr.read_field(input, &mut buf[at..]);
+        input = &input[nin..];
+        at += nout;
+        match res {
+            csv_core::ReadFieldResult::InputEmpty => {}
+            csv_core::ReadFieldResult::OutputFull => {
+                let n = buf.len();
+                buf.resize(2 * n, 0);
+            }
+            csv_core::ReadFieldResult::Field { record_end } => {
+                let end = text.len() - input.len();
+                let raw_end = if record_end { end } else { end - 1 };
+                let raw = text.get(start..raw_end.max(start)).unwrap_or("");
+                start = end;
+                let parsed = String::from_utf8_lossy(&buf[..at]);
+                each(i, &field_of(raw, &parsed))?;
+                i += 1;
+                at = 0;
+                if record_end {
+                    return Ok(());
+                }
+            }
+            csv_core::ReadFieldResult::End => return Ok(()),
+        }
+    }
 }
 
 /// The fields of a CSV line as owned, trimmed strings.

@@ -162,6 +162,17 @@ fn any_gnss_log_is_recognised_by_content() {
         (log.format, log.base, log.records.len()),
         (GnssFormat::Rtklib, TimeBase::Gps, 2197)
     );
+    // The same behind a byte-order mark (a file saved by an editor).
+    let bom = write(
+        "bom.pos",
+        &format!(
+            "\u{feff}{}",
+            std::fs::read_to_string(data("gnss_1934_sf.pos")).unwrap()
+        ),
+    );
+    let again = gnss::read(&bom).unwrap();
+    assert_eq!(again.format, GnssFormat::Rtklib);
+    assert_eq!(again.records, log.records);
     // KF-GINS: seconds of week, lat, lon, h, σN σE σD (and optionally velocity).
     let kf = write(
         "gnss.txt",

@@ -214,9 +214,32 @@ fn spreadsheet_csv_reads_like_the_plain_one() {
         e.contains("line 2") && e.contains("`fx`") && e.contains("`1,5`"),
         "{e}"
     );
-    // A tab-separated line of numbers is KF-GINS text, not a CSV header.
-    let (f, _) = imu_all("456300.005\t1e-5\t2e-5\t3e-5\t0.001\t0.002\t-0.049\n").unwrap();
-    assert_eq!(f, ImuFormat::KfGins);
+    // A tab-separated line of numbers is KF-GINS text, not a CSV header,
+    // and so is one with tabs and spaces mixed.
+    for line in [
+        "456300.005\t1e-5\t2e-5\t3e-5\t0.001\t0.002\t-0.049\n",
+        "456300.005\t1e-5 2e-5\t3e-5  0.001\t0.002 -0.049\n",
+    ] {
+        let (f, _) = imu_all(line).unwrap_or_else(|e| panic!("{line:?}: {e}"));
+        assert_eq!(f, ImuFormat::KfGins, "{line:?}");
+    }
+    // Quotes after spaces are still quotes; a field that is not a quoted
+    // value as a whole (`"1.5"e3`), or a stray carriage return inside a
+    // line, is refused, not read as something else.
+    let (_, v) = imu_all(
+        &plain
+            .replace(',', ", ")
+            .replacen("t, fx", "\"t\", \"fx\"", 1),
+    )
+    .unwrap();
+    assert_eq!(v, v0);
+    for (bad, what) in [
+        ("0.01,\"1\"e3,2,-9.8,0.1,0.2,0.3\n", "`\"1\"e3`"),
+        ("0.01,1,2\r5,-9.8,0.1,0.2,0.3\n", "`fy`"),
+    ] {
+        let e = imu_all(&format!("t,fx,fy,fz,wx,wy,wz\n{bad}")).unwrap_err();
+        assert!(e.contains("line 2") && e.contains(what), "{bad:?}: {e}");
+    }
     // Truth files too.
     let truth = "t,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg\n0,30,114,20,1,2,3,0.5,-0.5,90\n";
     let read = |text: &str| {

@@ -4,7 +4,9 @@
 //!
 //! A number that is not finite (a NaN NEES where no filter runs, a
 //! percentile over a realisation whose error overflowed) is written `null`,
-//! which JSON can hold, and read back as NaN.
+//! which JSON can hold, and read back as NaN. A statistic missing from the
+//! file (one written by an older `sins`, before that key existed) reads as
+//! NaN too.
 
 use serde::{Deserialize, Serialize};
 
@@ -42,8 +44,10 @@ pub struct RunSummary {
     /// The position NEES against its 99.9 % band (absent without a filter).
     pub consistency: Option<ConsistencySummary>,
     /// The realisations excluded, in index order.
+    #[serde(default)]
     pub diverged_realisations: Vec<DivergedSummary>,
     /// The scenario's warnings.
+    #[serde(default)]
     pub warnings: Vec<String>,
 }
 
@@ -80,58 +84,58 @@ pub struct FinalSummary {
     /// Time, s.
     pub t_s: f64,
     /// 3-D position RMS.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub rms_position_m: f64,
     /// Position RMS per axis (north, east, down).
-    #[serde(with = "finite_n")]
+    #[serde(with = "finite_n", default = "nan_n")]
     pub rms_position_axis_m: [f64; 3],
     /// 3-D velocity RMS.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub rms_velocity_mps: f64,
     /// RMS of the attitude-error angle.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub rms_attitude_deg: f64,
     /// Average position NEES (3 dof).
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub nees_position: f64,
     /// Average position-and-velocity NEES (6 dof).
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub nees_position_velocity: f64,
     /// 95 % confidence band of `rms_position_m`.
-    #[serde(with = "finite_n")]
+    #[serde(with = "finite_n", default = "nan_n")]
     pub rms_position_ci95_m: [f64; 2],
     /// The filter's mean 3-D position σ.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub sigma_position_m: f64,
     /// The filter's mean position σ per axis.
-    #[serde(with = "finite_n")]
+    #[serde(with = "finite_n", default = "nan_n")]
     pub sigma_position_axis_m: [f64; 3],
     /// Velocity RMS per axis.
-    #[serde(with = "finite_n")]
+    #[serde(with = "finite_n", default = "nan_n")]
     pub rms_velocity_axis_mps: [f64; 3],
     /// The filter's mean 3-D velocity σ.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub sigma_velocity_mps: f64,
     /// RMS of the roll, pitch and yaw errors.
-    #[serde(with = "finite_n")]
+    #[serde(with = "finite_n", default = "nan_n")]
     pub rms_roll_pitch_yaw_deg: [f64; 3],
     /// The filter's mean attitude σ (`sigma_att_deg` of `rms.csv`).
     #[serde(with = "finite", default = "nan")]
     pub sigma_attitude_deg: f64,
     /// Horizontal final error, 50 % of the realisations.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub cep50_m: f64,
     /// Horizontal final error, 95 %.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub cep95_m: f64,
     /// 3-D final error, 50 %.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub sep50_m: f64,
     /// 3-D final error, 95 %.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub sep95_m: f64,
     /// 95 % bounds of `nees_position` for the realisations kept.
-    #[serde(with = "finite_n")]
+    #[serde(with = "finite_n", default = "nan_n")]
     pub nees_position_bounds_95: [f64; 2],
 }
 
@@ -143,7 +147,7 @@ pub struct TimingSummary {
     /// Filter steps per realisation.
     pub steps: u64,
     /// Wall time per realisation-step, ns.
-    #[serde(with = "finite")]
+    #[serde(with = "finite", default = "nan")]
     pub ns_per_step: f64,
     /// Threads used.
     pub threads: usize,
@@ -155,7 +159,7 @@ pub struct TimingSummary {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConsistencySummary {
     /// The 99.9 % two-sided band of the average position NEES.
-    #[serde(with = "finite_n")]
+    #[serde(with = "finite_n", default = "nan_n")]
     pub nees_position_band_999: [f64; 2],
     /// Fraction of the rows after `t_0` outside it.
     pub fraction_outside: f64,
@@ -188,6 +192,10 @@ fn name_of<T: Serialize>(v: &T) -> String {
 
 fn nan() -> f64 {
     f64::NAN
+}
+
+fn nan_n<const N: usize>() -> [f64; N] {
+    [f64::NAN; N]
 }
 
 /// An `f64` as a JSON number, `null` when not finite (read back as NaN).
@@ -338,9 +346,9 @@ mod tests {
     fn non_finite_numbers_are_null_and_read_back_as_nan() {
         #[derive(Serialize, Deserialize)]
         struct T {
-            #[serde(with = "finite")]
+            #[serde(with = "finite", default = "nan")]
             a: f64,
-            #[serde(with = "finite_n")]
+            #[serde(with = "finite_n", default = "nan_n")]
             b: [f64; 3],
         }
         let text = serde_json::to_string(&T {
@@ -356,5 +364,31 @@ mod tests {
             .err()
             .unwrap();
         assert!(short.to_string().contains("3 numbers"), "{short}");
+    }
+
+    /// A summary of an older `sins`, without the keys added since (the σ's,
+    /// the percentiles, the per-axis values), still reads: those are NaN.
+    #[test]
+    fn an_older_summary_reads_with_nan_for_the_newer_keys() {
+        let old = r#"{
+            "scenario": "fig1", "runs": 50, "diverged": 0, "seed": 2012,
+            "dt_s": 0.01, "duration_s": 60.0,
+            "filter": { "kind": "ukf", "states": 16, "integrator": "paper" },
+            "earth": { "model": "flat" }, "truth": "analytic",
+            "sensor": { "preset": "adis16354", "errors": "ideal" },
+            "final": { "t_s": 60.0, "rms_position_m": 163.1, "rms_velocity_mps": 5.0,
+                       "rms_attitude_deg": 0.3, "nees_position": 270000.0,
+                       "nees_position_velocity": null,
+                       "nees_position_bounds_95": [2.36, 3.72] },
+            "timing": { "filter_wall_s": 1.0, "steps": 6000, "ns_per_step": 3.3,
+                        "threads": 2, "implementation": "fast-avx2-x8" },
+            "consistency": null
+        }"#;
+        let s = RunSummary::from_json(old).unwrap();
+        assert_eq!((s.runs, s.last.rms_position_m), (50, 163.1));
+        assert_eq!(s.last.nees_position_bounds_95, [2.36, 3.72]);
+        assert!(s.last.cep50_m.is_nan() && s.last.sigma_position_axis_m[2].is_nan());
+        assert!(s.last.nees_position_velocity.is_nan());
+        assert!(s.warnings.is_empty() && s.diverged_realisations.is_empty());
     }
 }
