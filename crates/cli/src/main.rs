@@ -38,9 +38,10 @@ enum Command {
     Run {
         /// The scenario file.
         scenario: PathBuf,
-        /// Output directory (default: the current directory).
-        #[arg(long, default_value = ".")]
-        out: PathBuf,
+        /// Output directory (default: the current directory, said on
+        /// stderr).
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Realisations (overrides the file).
         #[arg(long)]
         runs: Option<u64>,
@@ -1236,7 +1237,13 @@ fn main() -> ExitCode {
             shard,
         } => montecarlo::run_cmd(montecarlo::RunArgs {
             scenario,
-            out,
+            out: out.unwrap_or_else(|| {
+                eprintln!(
+                    "note: no --out given: the result goes into the current directory \
+                     (give --out DIR to choose one)"
+                );
+                PathBuf::from(".")
+            }),
             runs,
             seed,
             threads,

@@ -75,6 +75,28 @@ fn run_writes_the_summary_and_the_rms_table() {
     check_finals(&d.join("o"), &summary, 6);
 }
 
+/// Without `--out`, `run` writes into the current directory (the
+/// contract's default) and says so.
+#[test]
+fn run_without_out_says_where_the_result_goes() {
+    let d = tmp("no-out");
+    let sc = write(&d, "s.toml", SMALL);
+    let o = sins()
+        .current_dir(&d)
+        .args(["run", sc.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no --out given") && err.contains("current directory"),
+        "{err}"
+    );
+    for f in ["rms.csv", "finals.csv", "summary.json"] {
+        assert!(d.join(f).is_file(), "{f}");
+    }
+}
+
 /// `finals.csv`: one row per realisation in index order, its errors those
 /// whose RMS is `rms.csv`'s last row, its percentiles `summary.json`'s
 /// (which are read from 0.1 % bins: within 0.1 % above the order
