@@ -71,25 +71,17 @@ pub fn run_cmd(a: RunArgs) -> ExitCode {
     // The result is staged before the run: `finals.csv` is written while
     // it runs (a row per realisation); an unfinished result is never
     // committed.
-    let (dir, finals) = match staged_run(&a.out) {
-        Ok(d) => d,
+    let progress = bar(a.quiet, a.runs.unwrap_or(sc.runs()), sc.name());
+    let staged = match staged_run(&a.out, Some(progress)) {
+        Ok(s) => s,
         Err(code) => return code,
     };
-    let observer = Observed {
-        bar: bar(a.quiet, a.runs.unwrap_or(sc.runs()), sc.name()),
-        finals,
-    };
-    let result = run(&sc, opts, &observer);
-    observer.bar.0.finish_and_clear();
+    let result = run(&sc, opts, &staged.observer);
+    if let Some(b) = &staged.observer.bar {
+        b.0.finish_and_clear();
+    }
     match result {
-        Ok(mc) => report(
-            &sc,
-            &toml,
-            &mc,
-            (dir, observer.finals),
-            &a.out,
-            a.fail_inconsistent,
-        ),
+        Ok(mc) => report(&sc, &toml, &mc, staged, &a.out, a.fail_inconsistent),
         Err(e @ RunError::Interrupted { .. }) => {
             eprintln!("{e}");
             interrupted(&a.out)
@@ -101,29 +93,42 @@ pub fn run_cmd(a: RunArgs) -> ExitCode {
     }
 }
 
-/// The progress bar and `finals.csv` of a run or a merge.
+/// The progress bar (for a run) and `finals.csv` of a run or a merge.
 struct Observed {
-    bar: Bar,
+    bar: Option<Bar>,
     finals: output::FinalsCsv,
 }
 
 impl sins_experiment::Observer for Observed {
     fn realisation_done(&self, index: u64, done: u64, total: u64) {
-        self.bar.realisation_done(index, done, total);
+        if let Some(b) = &self.bar {
+            b.realisation_done(index, done, total);
+        }
     }
     fn final_error(&self, index: u64, horizontal_m: f64, position_m: f64) {
         self.finals.final_error(index, horizontal_m, position_m);
     }
 }
 
-/// A run's result directory, staged, with its `finals.csv` begun.
-fn staged_run(out: &Path) -> Result<(output::ResultDir, output::FinalsCsv), ExitCode> {
+/// A run's result directory, staged, and the observer that writes its
+/// `finals.csv` as the realisations finish.
+struct StagedRun {
+    dir: output::ResultDir,
+    observer: Observed,
+}
+
+/// Stages the result of a run (or a merge) into `out` and begins its
+/// `finals.csv`.
+fn staged_run(out: &Path, bar: Option<Bar>) -> Result<StagedRun, ExitCode> {
     let mut dir = stage(out, output::kind::RUN)?;
     let finals = output::FinalsCsv::new(&mut dir).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::FAILURE
     })?;
-    Ok((dir, finals))
+    Ok(StagedRun {
+        dir,
+        observer: Observed { bar, finals },
+    })
 }
 
 /// `sins run --shard K/N`.
@@ -203,9 +208,10 @@ fn write_result(
     sc: &Scenario,
     toml: &str,
     mc: &MonteCarlo,
-    (mut dir, finals): (output::ResultDir, Option<output::FinalsCsv>),
+    staged: StagedRun,
     out: &Path,
 ) -> Result<(), ExitCode> {
+    let StagedRun { mut dir, observer } = staged;
     for d in &mc.diverged {
         eprintln!(
             "realisation {} diverged at step {}: {}",
@@ -222,12 +228,10 @@ fn write_result(
         );
         return Err(ExitCode::FAILURE);
     }
-    if let Some(f) = finals {
-        f.finish(&mut dir).map_err(|e| {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        })?;
-    }
+    observer.finals.finish(&mut dir).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::FAILURE
+    })?;
     put(&mut dir, "scenario.toml", toml)?;
     output::write_run(&mut dir, sc, mc).map_err(|e| {
         eprintln!("error: {e}");
@@ -240,11 +244,11 @@ fn report(
     sc: &Scenario,
     toml: &str,
     mc: &MonteCarlo,
-    staged: (output::ResultDir, output::FinalsCsv),
+    staged: StagedRun,
     out: &Path,
     fail_inconsistent: bool,
 ) -> ExitCode {
-    if let Err(code) = write_result(sc, toml, mc, (staged.0, Some(staged.1)), out) {
+    if let Err(code) = write_result(sc, toml, mc, staged, out) {
         return code;
     }
     let last = mc.rows.last().expect("rows");
@@ -307,22 +311,18 @@ fn report(
 
 /// `sins merge DIR… --out OUT`.
 pub fn merge_cmd(dirs: &[PathBuf], out: &Path, fail_inconsistent: bool) -> ExitCode {
-    let (dir, finals) = match staged_run(out) {
-        Ok(d) => d,
+    let staged = match staged_run(out, None) {
+        Ok(s) => s,
         Err(code) => return code,
     };
-    let observer = Observed {
-        bar: bar(true, 0, ""),
-        finals,
-    };
-    match merge_observed(dirs, &observer) {
+    match merge_observed(dirs, &staged.observer) {
         Ok(m) => {
             eprintln!("merged {} shards of `{}`", m.shards, m.scenario.name());
             report(
                 &m.scenario,
                 &m.scenario_toml,
                 &m.mc,
-                (dir, observer.finals),
+                staged,
                 out,
                 fail_inconsistent,
             )
@@ -442,20 +442,14 @@ pub fn sweep_collect(path: &Path, out: &Path) -> ExitCode {
     // finals.csv; none is committed unless every point merged.
     let mut staged = Vec::with_capacity(sw.points().len());
     for p in 0..sw.points().len() {
-        match staged_run(&sw.result_dir(out, p)) {
-            Ok((dir, finals)) => staged.push((
-                dir,
-                Observed {
-                    bar: bar(true, 0, ""),
-                    finals,
-                },
-            )),
+        match staged_run(&sw.result_dir(out, p), None) {
+            Ok(s) => staged.push(s),
             Err(code) => return code,
         }
     }
     let observers: Vec<&dyn sins_experiment::Observer> = staged
         .iter()
-        .map(|(_, o)| o as &dyn sins_experiment::Observer)
+        .map(|s| &s.observer as &dyn sins_experiment::Observer)
         .collect();
     let merged = match sw.merge_all_observed(out, &observers) {
         Ok(m) => m,
@@ -465,7 +459,7 @@ pub fn sweep_collect(path: &Path, out: &Path) -> ExitCode {
         }
     };
     drop(observers);
-    for (p, (m, (dir, observer))) in merged.iter().zip(staged).enumerate() {
+    for (p, (m, point)) in merged.iter().zip(staged).enumerate() {
         let name = &sw.points()[p].name;
         match m {
             Ok(m) if m.mc.first_non_finite().is_some() => eprintln!(
@@ -474,13 +468,7 @@ pub fn sweep_collect(path: &Path, out: &Path) -> ExitCode {
             ),
             Ok(m) => {
                 let at = sw.result_dir(out, p);
-                if let Err(code) = write_result(
-                    &m.scenario,
-                    &m.scenario_toml,
-                    &m.mc,
-                    (dir, Some(observer.finals)),
-                    &at,
-                ) {
+                if let Err(code) = write_result(&m.scenario, &m.scenario_toml, &m.mc, point, &at) {
                     return code;
                 }
             }
