@@ -122,10 +122,17 @@ impl ResultDir {
 }
 
 fn csv_num(v: f64) -> String {
+    let mut s = String::new();
+    push_num(&mut s, v);
+    s
+}
+
+/// [`csv_num`] appended to `s` (no allocation of its own).
+fn push_num(s: &mut String, v: f64) {
+    use std::fmt::Write as _;
     if v.is_finite() {
-        format!("{v:e}")
-    } else {
-        String::new()
+        // Writing into a String cannot fail.
+        let _ = write!(s, "{v:e}");
     }
 }
 
@@ -261,8 +268,12 @@ pub fn rms_csv(mc: &MonteCarlo) -> String {
     let mut s = names.join(",");
     s.push('\n');
     for r in &mc.rows {
-        let line: Vec<String> = rms_values(r).iter().map(|v| csv_num(*v)).collect();
-        s.push_str(&line.join(","));
+        for (i, v) in rms_values(r).into_iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            push_num(&mut s, v);
+        }
         s.push('\n');
     }
     s

@@ -50,10 +50,18 @@ fn and<const L: usize>(ok: &mut [bool; L], b: [bool; L]) {
     }
 }
 
-/// Row-wise (Cholesky–Banachiewicz) lower factor of the leading `rows × rows`
-/// block of `a`, columns `< cols` only (the leading columns of a Cholesky
-/// factor depend on nothing to their right). Pivots are checked for
-/// `> 0` and finite per lane; `inv[j] = 1 / L[j][j]`.
+/// Lower Cholesky factor of the leading `rows × rows` block of `a`, columns
+/// `< cols` only (the leading columns of a Cholesky factor depend on nothing
+/// to their right). Pivots are checked for `> 0` and finite per lane;
+/// `inv[j] = 1 / L[j][j]`.
+///
+/// Every entry is the textbook `L[i][j] = (A[i][j] − Σ_{k<j} L[i][k] L[j][k])
+/// · inv[j]`, the sum taken in increasing `k` from `A[i][j]`: the same
+/// operations, in the same order, as the row-by-row (Cholesky–Banachiewicz)
+/// loop of the reference filter, so the factor is bit for bit the same. The
+/// entries are computed column by column, four rows at a time: the four sums
+/// are independent, so the processor overlaps them instead of waiting on one
+/// chain of subtractions (this loop was a third of a 28-state run).
 #[inline(always)]
 fn cholesky<const N: usize, const L: usize>(
     a: &M<N, L>,
@@ -63,20 +71,47 @@ fn cholesky<const N: usize, const L: usize>(
     cols: usize,
 ) -> [bool; L] {
     let mut ok = [true; L];
-    for i in 0..rows {
-        for j in 0..=i.min(cols - 1) {
+    for j in 0..cols.min(rows) {
+        let mut s = a[j][j];
+        for k in 0..j {
+            s -= l[j][k] * l[j][k];
+        }
+        and(&mut ok, s.positive_finite());
+        let d = s.sqrt();
+        l[j][j] = d;
+        let ij = Lanes::splat(1.0) / d;
+        inv[j] = ij;
+        let mut i = j + 1;
+        while i + 4 <= rows {
+            let mut s = [a[i][j], a[i + 1][j], a[i + 2][j], a[i + 3][j]];
+            for k in 0..j {
+                let ljk = l[j][k];
+                for (r, sr) in s.iter_mut().enumerate() {
+                    *sr -= l[i + r][k] * ljk;
+                }
+            }
+            for (r, sr) in s.into_iter().enumerate() {
+                l[i + r][j] = sr * ij;
+            }
+            i += 4;
+        }
+        if i + 2 <= rows {
+            let mut s = [a[i][j], a[i + 1][j]];
+            for k in 0..j {
+                let ljk = l[j][k];
+                s[0] -= l[i][k] * ljk;
+                s[1] -= l[i + 1][k] * ljk;
+            }
+            l[i][j] = s[0] * ij;
+            l[i + 1][j] = s[1] * ij;
+            i += 2;
+        }
+        for i in i..rows {
             let mut s = a[i][j];
             for k in 0..j {
                 s -= l[i][k] * l[j][k];
             }
-            if i == j {
-                and(&mut ok, s.positive_finite());
-                let d = s.sqrt();
-                l[i][i] = d;
-                inv[i] = Lanes::splat(1.0) / d;
-            } else {
-                l[i][j] = s * inv[j];
-            }
+            l[i][j] = s * ij;
         }
     }
     ok
@@ -367,15 +402,142 @@ pub(super) fn update<const N: usize, const L: usize>(
     // Hygiene: normalise the quaternion; P is symmetric by construction.
     let q = [b.x[U0], b.x[U0 + 1], b.x[U0 + 2], b.x[U0 + 3]];
     b.x[U0..U0 + 4].copy_from_slice(&normalised(&q));
-    let mut sum = Lanes::ZERO;
-    for v in &b.x {
-        sum += *v;
-    }
-    for i in 0..N {
-        for j in 0..=i {
-            sum += b.p[i][j];
+    st.finite = all_finite(&b.x, &b.p);
+    st
+}
+
+/// Per lane: every entry of `x` and of `P`'s lower triangle is finite.
+/// `v · 0` is `0` for a finite `v` and NaN for `±∞` or NaN, so the sum of
+/// those is finite exactly when every entry is, in any order (four partial
+/// sums: no chain of dependent additions) and whatever the entries' size.
+#[inline(always)]
+fn all_finite<const N: usize, const L: usize>(x: &[Lanes<L>; N], p: &M<N, L>) -> [bool; L] {
+    let mut acc = [Lanes::ZERO; 4];
+    let rows = std::iter::once(&x[..]).chain((0..N).map(|i| &p[i][..=i]));
+    for row in rows {
+        for chunk in row.chunks(4) {
+            for (a, v) in acc.iter_mut().zip(chunk) {
+                *a += *v * 0.0;
+            }
         }
     }
-    st.finite = sum.finite();
-    st
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])).finite()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The row-by-row (Cholesky–Banachiewicz) factor the blocked loop must
+    /// reproduce bit for bit.
+    fn row_wise<const N: usize>(a: &[[f64; N]; N], rows: usize, cols: usize) -> [[f64; N]; N] {
+        let mut l = [[0.0; N]; N];
+        let mut inv = [0.0; N];
+        for i in 0..rows {
+            for j in 0..=i.min(cols - 1) {
+                let mut s = a[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                if i == j {
+                    l[i][i] = s.sqrt();
+                    inv[i] = 1.0 / l[i][i];
+                } else {
+                    l[i][j] = s * inv[j];
+                }
+            }
+        }
+        l
+    }
+
+    /// A well-conditioned but irregular SPD matrix, different per lane: `B Bᵀ
+    /// + N I` with `B` from a fixed integer hash.
+    fn spd<const N: usize>(lane: usize) -> [[f64; N]; N] {
+        let h = |i: usize, j: usize| {
+            let v = (i * 7919 + j * 104_729 + lane * 1_299_709) % 1000;
+            v as f64 / 1000.0 - 0.5
+        };
+        let mut a = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..N {
+                a[i][j] = (0..N).map(|k| h(i, k) * h(j, k)).sum::<f64>();
+            }
+            a[i][i] += N as f64;
+        }
+        a
+    }
+
+    fn check<const L: usize>(rows: usize, cols: usize) {
+        const N: usize = 28;
+        let mats: Vec<[[f64; N]; N]> = (0..L).map(spd::<N>).collect();
+        let mut a = [[Lanes::<L>::ZERO; N]; N];
+        for (j, m) in mats.iter().enumerate() {
+            for r in 0..N {
+                for c in 0..N {
+                    a[r][c].0[j] = m[r][c];
+                }
+            }
+        }
+        let mut l = [[Lanes::<L>::ZERO; N]; N];
+        let mut inv = [Lanes::<L>::ZERO; N];
+        assert_eq!(cholesky(&a, &mut l, &mut inv, rows, cols), [true; L]);
+        for (j, m) in mats.iter().enumerate() {
+            let want = row_wise(m, rows, cols);
+            for r in 0..rows {
+                for c in 0..=r.min(cols - 1) {
+                    assert_eq!(
+                        l[r][c].0[j].to_bits(),
+                        want[r][c].to_bits(),
+                        "lane {j}, L[{r}][{c}] ({rows} rows, {cols} columns)"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_blocked_cholesky_is_the_row_wise_one_bit_for_bit() {
+        // Every remainder of the four-row blocks (rows − j − 1 mod 4) occurs.
+        check::<1>(28, 28);
+        check::<4>(28, 28);
+        check::<8>(28, 28);
+        check::<8>(UPDATE_ROWS, NL);
+        check::<4>(16, 16);
+        check::<1>(5, 3);
+    }
+
+    #[test]
+    fn a_pivot_that_is_not_positive_fails_its_lane_only() {
+        const N: usize = 16;
+        let mut a = [[Lanes::<4>::ZERO; N]; N];
+        for (i, row) in a.iter_mut().enumerate() {
+            row[i] = Lanes::splat(1.0);
+        }
+        a[9][9].0[2] = -1.0;
+        a[3][3].0[1] = f64::NAN;
+        let mut l = [[Lanes::<4>::ZERO; N]; N];
+        let mut inv = [Lanes::<4>::ZERO; N];
+        assert_eq!(
+            cholesky(&a, &mut l, &mut inv, N, N),
+            [true, false, false, true]
+        );
+    }
+
+    #[test]
+    fn finiteness_is_every_entrys_whatever_their_size() {
+        const N: usize = 16;
+        let x = [Lanes::<4>::splat(1.0); N];
+        let mut p = [[Lanes::<4>::splat(1e300); N]; N];
+        // Finite entries whose sum overflows are still finite…
+        assert_eq!(all_finite(&x, &p), [true; 4]);
+        // …one infinite or NaN entry anywhere in the triangle is not; the
+        // upper triangle is never read.
+        p[0][N - 1].0[0] = f64::NAN;
+        p[N - 1][N - 1].0[1] = f64::INFINITY;
+        p[7][3].0[2] = f64::NEG_INFINITY;
+        assert_eq!(all_finite(&x, &p), [true, false, false, true]);
+        let mut y = x;
+        y[N - 1].0[3] = f64::NAN;
+        assert_eq!(all_finite(&y, &p), [true, false, false, false]);
+    }
 }
