@@ -262,21 +262,56 @@ fn rms_values(r: &crate::Row) -> [f64; 26] {
 /// `rms.csv`: a header of [`RMS_COLUMNS`]' names, then a row per recorded
 /// step; an empty cell is a value that does not exist (a NEES or σ without
 /// a filter). Numbers round-trip f64.
+///
+/// A long table (the paper's 1 ms job has 60 001 rows, 31 MB) is formatted
+/// in contiguous blocks of rows on the run's threads and joined in order:
+/// the text is the same whatever the thread count.
 #[must_use]
 pub fn rms_csv(mc: &MonteCarlo) -> String {
     let names: Vec<&str> = RMS_COLUMNS.iter().map(|c| c.name).collect();
     let mut s = names.join(",");
     s.push('\n');
-    for r in &mc.rows {
+    let threads = mc.threads.max(1).min(mc.rows.len() / 4096).max(1);
+    if threads == 1 {
+        push_rms_rows(&mut s, &mc.rows);
+        return s;
+    }
+    let block = mc.rows.len().div_ceil(threads);
+    let parts: Vec<String> = std::thread::scope(|scope| {
+        let handles: Vec<_> = mc
+            .rows
+            .chunks(block)
+            .map(|rows| {
+                scope.spawn(move || {
+                    let mut t = String::new();
+                    push_rms_rows(&mut t, rows);
+                    t
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
+    s.reserve(parts.iter().map(String::len).sum());
+    for t in &parts {
+        s.push_str(t);
+    }
+    s
+}
+
+/// The lines of `rms.csv` for `rows`, appended to `s`.
+fn push_rms_rows(s: &mut String, rows: &[crate::Row]) {
+    for r in rows {
         for (i, v) in rms_values(r).into_iter().enumerate() {
             if i > 0 {
                 s.push(',');
             }
-            push_num(&mut s, v);
+            push_num(s, v);
         }
         s.push('\n');
     }
-    s
 }
 
 /// The columns of paper mode's `simulate` and `navigate` files
