@@ -75,6 +75,78 @@ pub fn nees_nested<const N: usize>(
     (lead, Some(sum))
 }
 
+/// [`nees_nested`] of `L` independent errors and covariances at once, the
+/// lanes side by side: the same operations in the same order for each lane,
+/// so lane `j` of the answer is bit for bit `nees_nested(&e[j], &p[j], k)`
+/// (a lane whose covariance fails stops counting; the others do not notice).
+/// What it gains is throughput: the factorisation and the solve are chains
+/// of dependent divisions and square roots, and `L` of them run side by side
+/// in vector registers instead of one after another.
+///
+/// ```
+/// use nalgebra::{Matrix2, Vector2};
+/// use sins_ukf::consistency::{nees_nested, nees_nested_lanes};
+/// let e = [Vector2::new(2.0, 1.0), Vector2::new(1.0, 1.0)];
+/// let p = [Matrix2::new(4.0, 0.0, 0.0, 1.0), Matrix2::new(1.0, 0.0, 0.0, -1.0)];
+/// let both = nees_nested_lanes(&e, &p, 1);
+/// assert_eq!(both, [nees_nested(&e[0], &p[0], 1), nees_nested(&e[1], &p[1], 1)]);
+/// assert_eq!(both[1], (Some(1.0), None));
+/// ```
+#[must_use]
+#[allow(clippy::needless_range_loop)] // the triangular recurrences read plainest with indices
+pub fn nees_nested_lanes<const N: usize, const L: usize>(
+    e: &[SVector<f64, N>; L],
+    p: &[SMatrix<f64, N, N>; L],
+    k: usize,
+) -> [(Option<f64>, Option<f64>); L] {
+    let mut l = [[[0.0; L]; N]; N];
+    let mut y = [[0.0; L]; N];
+    let mut sum = [0.0; L];
+    let mut lead = [None; L];
+    // Per lane, whether every pivot so far was usable.
+    let mut ok = [true; L];
+    for i in 0..N {
+        for j in 0..=i {
+            let mut s = [0.0; L];
+            for c in 0..L {
+                s[c] = p[c][(i, j)];
+            }
+            for m in 0..j {
+                for c in 0..L {
+                    s[c] -= l[i][m][c] * l[j][m][c];
+                }
+            }
+            if i == j {
+                for c in 0..L {
+                    ok[c] &= s[c] > 0.0 && s[c].is_finite();
+                    l[i][i][c] = s[c].sqrt();
+                }
+            } else {
+                for c in 0..L {
+                    l[i][j][c] = s[c] / l[j][j][c];
+                }
+            }
+        }
+        let mut s = [0.0; L];
+        for c in 0..L {
+            s[c] = e[c][i];
+        }
+        for m in 0..i {
+            for c in 0..L {
+                s[c] -= l[i][m][c] * y[m][c];
+            }
+        }
+        for c in 0..L {
+            y[i][c] = s[c] / l[i][i][c];
+            sum[c] += y[i][c] * y[i][c];
+            if i + 1 == k && ok[c] {
+                lead[c] = Some(sum[c]);
+            }
+        }
+    }
+    std::array::from_fn(|c| (lead[c], ok[c].then_some(sum[c])))
+}
+
 /// The standard normal quantile `Φ⁻¹(p)` for `0 < p < 1` (Acklam's rational
 /// approximation, relative error below 1.2e-9); `NaN` outside `(0, 1)`.
 ///

@@ -94,6 +94,14 @@ pub(crate) fn euler(q: &nalgebra::Quaternion<f64>) -> EulerAngles {
     EulerAngles::from_quaternion(&UnitQuaternion::new_normalize(*q))
 }
 
+/// The error of position and velocity, `(r̂ − r, V̂ − V)`, whose NEES the
+/// metrics give.
+#[must_use]
+pub fn pos_vel_error(est: &Estimate, truth: &NavState) -> SVector<f64, 6> {
+    let (er, ev) = (est.nav.r - truth.r, est.nav.v - truth.v);
+    SVector::<f64, 6>::new(er.x, er.y, er.z, ev.x, ev.y, ev.z)
+}
+
 /// `a − b` wrapped to (−180°, 180°].
 fn wrap_deg(d: f64) -> f64 {
     let w = d.rem_euclid(360.0);
@@ -106,6 +114,22 @@ impl Metrics {
     /// the 6 × 6 covariance.
     #[must_use]
     pub fn of(est: &Estimate, truth_state: &Truth) -> Self {
+        let nees = match &est.cov {
+            Some(p) => nees_nested(&pos_vel_error(est, &truth_state.nav), p, 3),
+            None => (None, None),
+        };
+        Self::with_nees(est, truth_state, nees)
+    }
+
+    /// [`Metrics::of`] with the NEES of position and of position with
+    /// velocity already computed (`nees_nested` of [`pos_vel_error`] and
+    /// the estimate's covariance, leading block 3; `None` is NaN).
+    #[must_use]
+    pub fn with_nees(
+        est: &Estimate,
+        truth_state: &Truth,
+        (nees_pos, nees_pos_vel): (Option<f64>, Option<f64>),
+    ) -> Self {
         let truth = &truth_state.nav;
         let er = est.nav.r - truth.r;
         let ev = est.nav.v - truth.v;
@@ -120,11 +144,10 @@ impl Metrics {
         };
         let euler_err_deg_sq = euler_err_deg_sq(&euler(&est.nav.q), &truth_state.euler);
         let (nees_pos, nees_pos_vel) = match &est.cov {
-            Some(p) => {
-                let e6 = SVector::<f64, 6>::new(er.x, er.y, er.z, ev.x, ev.y, ev.z);
-                let (a, b) = nees_nested(&e6, p, 3);
-                (a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN))
-            }
+            Some(_) => (
+                nees_pos.unwrap_or(f64::NAN),
+                nees_pos_vel.unwrap_or(f64::NAN),
+            ),
             None => (f64::NAN, f64::NAN),
         };
         Self {

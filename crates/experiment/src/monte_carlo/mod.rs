@@ -484,29 +484,53 @@ struct GroupSink<'a> {
     indices: &'a [u64],
     excluded: &'a [bool],
     observer: Option<&'a dyn Observer>,
+    /// The current step's estimates of the lanes not excluded, in lane order.
+    pending: Vec<(usize, sins_strapdown::paper::Estimate)>,
 }
 
 impl<S: Source<Truth = Truth>> Sink<S, dyn PaperBatch> for GroupSink<'_> {
-    fn estimate(&mut self, k: u64, source: &S, lane: usize, batch: &dyn PaperBatch) {
-        if self.excluded[lane] {
-            return;
-        }
-        let truth = source.truth().expect("a simulated source knows the truth");
-        let m = Metrics::of(&batch.estimate(lane), truth);
-        let row = (k / self.decimation) as usize;
-        self.sums[row].add(&m);
-        if row + 1 == self.sums.len() {
-            self.finals[lane] = final_errors(&m);
-        }
-        if let Some(o) = self.observer {
-            o.step(&StepRecord {
-                index: self.indices[lane],
-                t: source.time(),
-                metrics: m,
-            });
+    fn estimate(&mut self, _k: u64, _source: &S, lane: usize, batch: &dyn PaperBatch) {
+        if !self.excluded[lane] {
+            self.pending.push((lane, batch.estimate(lane)));
         }
     }
+
+    /// The step's metrics, lane by lane in lane order; the NEES of up to
+    /// [`NEES_LANES`] lanes at once (the same numbers, side by side).
+    fn recorded(&mut self, k: u64, source: &S) {
+        let truth = source.truth().expect("a simulated source knows the truth");
+        let row = (k / self.decimation) as usize;
+        for chunk in self.pending.chunks(NEES_LANES) {
+            let mut e = [nalgebra::SVector::<f64, 6>::zeros(); NEES_LANES];
+            let mut p = [nalgebra::Matrix6::<f64>::identity(); NEES_LANES];
+            for (j, (_, est)) in chunk.iter().enumerate() {
+                if let Some(c) = &est.cov {
+                    e[j] = metrics::pos_vel_error(est, &truth.nav);
+                    p[j] = *c;
+                }
+            }
+            let nees = consistency::nees_nested_lanes(&e, &p, 3);
+            for ((lane, est), nees) in chunk.iter().zip(nees) {
+                let m = Metrics::with_nees(est, truth, nees);
+                self.sums[row].add(&m);
+                if row + 1 == self.sums.len() {
+                    self.finals[*lane] = final_errors(&m);
+                }
+                if let Some(o) = self.observer {
+                    o.step(&StepRecord {
+                        index: self.indices[*lane],
+                        t: source.time(),
+                        metrics: m,
+                    });
+                }
+            }
+        }
+        self.pending.clear();
+    }
 }
+
+/// How many lanes' NEES [`GroupSink`] computes side by side.
+const NEES_LANES: usize = 8;
 
 /// Group `g`: walks its realisations, and again without those that failed.
 fn run_group(
@@ -534,6 +558,7 @@ fn run_group(
             indices,
             excluded: &excluded,
             observer: (first && observer.wants_steps()).then_some(observer),
+            pending: Vec::with_capacity(indices.len()),
         };
         walk(
             &mut source,

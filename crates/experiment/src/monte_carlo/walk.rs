@@ -60,6 +60,8 @@ pub(crate) trait Sink<S, B: ?Sized> {
     fn sample(&mut self, _k: u64, _source: &S) {}
     /// Lane `lane` of `batch` at a recorded step `k` (it has not failed).
     fn estimate(&mut self, _k: u64, _source: &S, _lane: usize, _batch: &B) {}
+    /// Every lane of recorded step `k` has been shown to [`Self::estimate`].
+    fn recorded(&mut self, _k: u64, _source: &S) {}
 }
 
 /// Walks `steps` samples of `source`: the start (k = 0), then per sample
@@ -79,6 +81,7 @@ pub(crate) fn walk<S: Source, B: Stepper + ?Sized, K: Sink<S, B>>(
                 sink.estimate(k, source, j, b);
             }
         }
+        sink.recorded(k, source);
     };
     if let Some(b) = batch.as_deref() {
         record(b, 0, source, sink);
