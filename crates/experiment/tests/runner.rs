@@ -293,6 +293,8 @@ fn bad_scenarios_name_every_problem_with_its_key() {
         ["duration_s: must be at least dt_s = 0.1, got 0.05"]
     );
     assert_eq!(problems("dt_s = nan"), ["dt_s: must be finite, got NaN"]);
+    // Each problem once.
+    assert_eq!(problems("runs = 0"), ["runs: must be ≥ 1"]);
     assert!(problems("[sensor]\npreset = \"ideal\"")[0].starts_with("filter.assumed_noise.accel"));
     assert!(problems("[sensor]\npreset = \"ideal\"\n[filter]\nkind = \"none\"").is_empty());
     assert!(

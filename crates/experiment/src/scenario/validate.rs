@@ -175,7 +175,10 @@ pub(super) fn timing(spec: &ScenarioSpec, p: &mut Problems) -> (f64, u64) {
             );
             steps = 0.0;
         }
-        if let Err(msg) = job_size(steps.floor(), spec.runs, l) {
+        // (`runs = 0` is reported above, once.)
+        if spec.runs > 0
+            && let Err(msg) = job_size(steps.floor(), spec.runs, l)
+        {
             p.push("runs", msg);
         }
         let decimation = spec.output.decimation.max(1) as f64;
