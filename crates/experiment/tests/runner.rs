@@ -68,19 +68,20 @@ fn results_are_bit_identical_for_any_thread_count() {
 
 #[test]
 fn rms_csv_is_the_same_text_whatever_the_thread_count() {
-    // 10 001 rows: formatted in blocks on 2 or 3 threads, in one piece on 1.
+    // 12 501 rows: formatted in blocks on 2 or 3 threads (at least 4 096
+    // rows each), in one piece on 1.
     let sc = scenario(
         r#"
 name = "long"
 dt_s = 0.001
-duration_s = 10.0
+duration_s = 12.5
 runs = 2
 [filter]
 kind = "none"
 "#,
     );
     let mut mc = run(&sc, RunOptions::default(), &Silent).unwrap();
-    assert_eq!(mc.rows.len(), 10_001);
+    assert_eq!(mc.rows.len(), 12_501);
     let texts: Vec<String> = [1, 2, 3]
         .into_iter()
         .map(|t| {
@@ -90,7 +91,7 @@ kind = "none"
         .collect();
     assert_eq!(texts[0], texts[1]);
     assert_eq!(texts[0], texts[2]);
-    assert_eq!(texts[0].lines().count(), 10_002);
+    assert_eq!(texts[0].lines().count(), 12_502);
     assert!(texts[0].ends_with('\n'));
 }
 

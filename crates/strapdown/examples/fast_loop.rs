@@ -39,8 +39,16 @@ fn main() {
         (16, 1) => run::<16, 1>(steps),
         (16, 4) => run::<16, 4>(steps),
         (16, 8) => run::<16, 8>(steps),
+        (16, 2) => run::<16, 2>(steps),
         (28, 1) => run::<28, 1>(steps),
+        (28, 2) => run::<28, 2>(steps),
         (28, 4) => run::<28, 4>(steps),
-        _ => run::<28, 8>(steps),
+        (28, 8) => run::<28, 8>(steps),
+        _ => {
+            eprintln!(
+                "fast_loop N L STEPS: N is 16 or 28, L is 1, 2, 4 or 8 (got N = {n}, L = {l})"
+            );
+            std::process::exit(2);
+        }
     }
 }

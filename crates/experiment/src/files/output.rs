@@ -271,7 +271,7 @@ pub fn rms_csv(mc: &MonteCarlo) -> String {
     let names: Vec<&str> = RMS_COLUMNS.iter().map(|c| c.name).collect();
     let mut s = names.join(",");
     s.push('\n');
-    let threads = mc.threads.max(1).min(mc.rows.len() / 4096).max(1);
+    let threads = mc.threads.min(mc.rows.len() / MIN_ROWS_PER_THREAD).max(1);
     if threads == 1 {
         push_rms_rows(&mut s, &mc.rows);
         return s;
@@ -300,6 +300,9 @@ pub fn rms_csv(mc: &MonteCarlo) -> String {
     }
     s
 }
+
+/// Fewer rows than this per thread are formatted on one thread.
+const MIN_ROWS_PER_THREAD: usize = 4096;
 
 /// The lines of `rms.csv` for `rows`, appended to `s`.
 fn push_rms_rows(s: &mut String, rows: &[crate::Row]) {

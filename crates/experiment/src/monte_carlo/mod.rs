@@ -498,6 +498,9 @@ impl<S: Source<Truth = Truth>> Sink<S, dyn PaperBatch> for GroupSink<'_> {
     /// The step's metrics, lane by lane in lane order; the NEES of up to
     /// [`NEES_LANES`] lanes at once (the same numbers, side by side).
     fn recorded(&mut self, k: u64, source: &S) {
+        if self.pending.is_empty() {
+            return;
+        }
         let truth = source.truth().expect("a simulated source knows the truth");
         let row = (k / self.decimation) as usize;
         for chunk in self.pending.chunks(NEES_LANES) {

@@ -56,9 +56,10 @@ fn and<const L: usize>(ok: &mut [bool; L], b: [bool; L]) {
 /// `inv[j] = 1 / L[j][j]`.
 ///
 /// Every entry is the textbook `L[i][j] = (A[i][j] − Σ_{k<j} L[i][k] L[j][k])
-/// · inv[j]`, the sum taken in increasing `k` from `A[i][j]`: the same
-/// operations, in the same order, as the row-by-row (Cholesky–Banachiewicz)
-/// loop of the reference filter, so the factor is bit for bit the same. The
+/// · inv[j]`, the sum taken in increasing `k` from `A[i][j]`: per entry the
+/// same operations, in the same order, as the plain row-by-row
+/// (Cholesky–Banachiewicz) loop and as the reference filter's column-wise
+/// factorisation (`sins_ukf`'s), so the factor is bit for bit the same. The
 /// entries are computed column by column, four rows at a time: the four sums
 /// are independent, so the processor overlaps them instead of waiting on one
 /// chain of subtractions (this loop was a third of a 28-state run).
@@ -189,12 +190,8 @@ pub(super) fn predict<const N: usize, const L: usize>(
         mean[k] = phi0[k] + ebar[k];
     }
     let wc_rest = prm.sigma.wc0 + 2.0 * w * N as f64 - 2.0;
-    let mut c = [[Lanes::ZERO; NQ]; NQ];
-    for k in 0..NQ {
-        for m in 0..=k {
-            c[k][m] = s2[k][m] * w + ebar[k] * ebar[m] * wc_rest;
-        }
-    }
+    // C[k][m] (m ≤ k), computed where it is added below (no 7 × 7 array).
+    let c = |k: usize, m: usize| s2[k][m] * w + ebar[k] * ebar[m] * wc_rest;
     // M = W γ Σᵢ Lᵢ Dᵢᵀ (N × 7), then G = F M.
     let wg = w * g;
     for r in 0..N {
@@ -245,7 +242,7 @@ pub(super) fn predict<const N: usize, const L: usize>(
                 p[i][j] += b.m[j][i - NQ0];
             }
             for j in NQ0..=i {
-                p[i][j] += c[i - NQ0][j - NQ0];
+                p[i][j] += c(i - NQ0, j - NQ0);
             }
         }
     }
@@ -316,15 +313,18 @@ pub(super) fn update<const N: usize, const L: usize>(
                     jc[c].0 * sym(&b.p, r, ai) + jc[c].1 * sym(&b.p, r, si) + sym(&b.p, r, bi);
             }
         }
-        let mut wv = [[Lanes::ZERO; 6]; NL];
-        for (i, wi) in wv.iter_mut().enumerate() {
-            for (c, v) in wi.iter_mut().enumerate() {
+        // w_{i,c} (zero for i > a_c); every entry written once, no zeroing
+        // pass first.
+        let wv: [[Lanes<L>; 6]; NL] = std::array::from_fn(|i| {
+            std::array::from_fn(|c| {
                 let (ai, si, _) = meas_rows(c);
                 if i <= ai {
-                    *v = b.l[ai][i] * b.l[si][i] * g2;
+                    b.l[ai][i] * b.l[si][i] * g2
+                } else {
+                    Lanes::ZERO
                 }
-            }
-        }
+            })
+        });
         let w = prm.sigma.w;
         let far = prm.sigma.wc0 + 2.0 * w * (N - NL) as f64;
         for c in 0..6 {
@@ -527,8 +527,8 @@ mod tests {
     fn finiteness_is_every_entrys_whatever_their_size() {
         const N: usize = 16;
         let x = [Lanes::<4>::splat(1.0); N];
-        let mut p = [[Lanes::<4>::splat(1e300); N]; N];
-        // Finite entries whose sum overflows are still finite…
+        let mut p = [[Lanes::<4>::splat(1e307); N]; N];
+        // Finite entries whose sum overflows (136 × 1e307) are still finite…
         assert_eq!(all_finite(&x, &p), [true; 4]);
         // …one infinite or NaN entry anywhere in the triangle is not; the
         // upper triangle is never read.
