@@ -300,6 +300,33 @@ fn a_failing_lane_is_flagged_alone() {
 }
 
 #[test]
+fn a_lane_whose_update_is_not_finite_is_flagged_alone() {
+    let dt = 0.01;
+    let (x, p, _) = start::<28>(0);
+    let mut f = fast_at::<28, 4>(dt, &x, &p).unwrap();
+    let mut g = fast_at::<28, 4>(dt, &x, &p).unwrap();
+    let good = [0.0, 0.0, -9.8, 0.0, 0.0, 0.0];
+    let mut z = [good; 4];
+    z[1][2] = f64::NAN;
+    z[3][4] = f64::INFINITY;
+    let st = f.step(&z);
+    g.step(&[good; 4]);
+    for j in [1, 3] {
+        assert_eq!(
+            st.error(j, 1)
+                .expect("a non-finite sample fails its lane")
+                .to_string(),
+            "update at step 1: the updated state is not finite"
+        );
+    }
+    for j in [0, 2] {
+        assert!(st.error(j, 1).is_none());
+        assert_eq!(f.state(j), g.state(j));
+        assert_eq!(f.covariance(j), g.covariance(j));
+    }
+}
+
+#[test]
 fn unsupported_configurations_are_refused() {
     let dt = 0.01;
     let (x, p, _) = start::<16>(0);

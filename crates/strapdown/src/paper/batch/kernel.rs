@@ -387,7 +387,9 @@ pub(super) fn update<const N: usize, const L: usize>(
         }
         b.x[r] += dx;
     }
-    // P = P⁻ − U Uᵀ.
+    // P = P⁻ − U Uᵀ, and whether every new entry is finite (see
+    // `zero_unless_finite`; two partial sums, so no long chain of additions).
+    let mut fin = [Lanes::ZERO; 2];
     for i in 0..N {
         let ui = b.pxz[i];
         for j in 0..=i {
@@ -396,32 +398,27 @@ pub(super) fn update<const N: usize, const L: usize>(
             for c in 0..6 {
                 v += ui[c] * uj[c];
             }
-            b.p[i][j] -= v;
+            let pij = b.p[i][j] - v;
+            b.p[i][j] = pij;
+            fin[j & 1] += zero_unless_finite(pij);
         }
     }
     // Hygiene: normalise the quaternion; P is symmetric by construction.
     let q = [b.x[U0], b.x[U0 + 1], b.x[U0 + 2], b.x[U0 + 3]];
     b.x[U0..U0 + 4].copy_from_slice(&normalised(&q));
-    st.finite = all_finite(&b.x, &b.p);
+    for (k, v) in b.x.iter().enumerate() {
+        fin[k & 1] += zero_unless_finite(*v);
+    }
+    st.finite = (fin[0] + fin[1]).finite();
     st
 }
 
-/// Per lane: every entry of `x` and of `P`'s lower triangle is finite.
-/// `v · 0` is `0` for a finite `v` and NaN for `±∞` or NaN, so the sum of
-/// those is finite exactly when every entry is, in any order (four partial
-/// sums: no chain of dependent additions) and whatever the entries' size.
+/// `v · 0`: `0` for a finite `v`, NaN for `±∞` or NaN. A sum of these is
+/// finite exactly when every term's `v` is, in any order and whatever the
+/// values' size (a sum of the values themselves could overflow).
 #[inline(always)]
-fn all_finite<const N: usize, const L: usize>(x: &[Lanes<L>; N], p: &M<N, L>) -> [bool; L] {
-    let mut acc = [Lanes::ZERO; 4];
-    let rows = std::iter::once(&x[..]).chain((0..N).map(|i| &p[i][..=i]));
-    for row in rows {
-        for chunk in row.chunks(4) {
-            for (a, v) in acc.iter_mut().zip(chunk) {
-                *a += *v * 0.0;
-            }
-        }
-    }
-    ((acc[0] + acc[1]) + (acc[2] + acc[3])).finite()
+fn zero_unless_finite<const L: usize>(v: Lanes<L>) -> Lanes<L> {
+    v * 0.0
 }
 
 #[cfg(test)]
@@ -524,20 +521,21 @@ mod tests {
     }
 
     #[test]
-    fn finiteness_is_every_entrys_whatever_their_size() {
-        const N: usize = 16;
-        let x = [Lanes::<4>::splat(1.0); N];
-        let mut p = [[Lanes::<4>::splat(1e307); N]; N];
-        // Finite entries whose sum overflows (136 × 1e307) are still finite…
-        assert_eq!(all_finite(&x, &p), [true; 4]);
-        // …one infinite or NaN entry anywhere in the triangle is not; the
-        // upper triangle is never read.
-        p[0][N - 1].0[0] = f64::NAN;
-        p[N - 1][N - 1].0[1] = f64::INFINITY;
-        p[7][3].0[2] = f64::NEG_INFINITY;
-        assert_eq!(all_finite(&x, &p), [true, false, false, true]);
-        let mut y = x;
-        y[N - 1].0[3] = f64::NAN;
-        assert_eq!(all_finite(&y, &p), [true, false, false, false]);
+    fn a_sum_of_zero_unless_finite_is_finite_exactly_when_every_term_is() {
+        let sum = |vs: &[Lanes<4>]| {
+            let mut acc = Lanes::ZERO;
+            for v in vs {
+                acc += zero_unless_finite(*v);
+            }
+            acc.finite()
+        };
+        // Finite values whose own sum overflows (136 × f64::MAX) are finite…
+        let mut vs = vec![Lanes::<4>::splat(f64::MAX); 136];
+        assert_eq!(sum(&vs), [true; 4]);
+        // …one infinite or NaN value anywhere is not.
+        vs[0].0[1] = f64::NAN;
+        vs[70].0[2] = f64::INFINITY;
+        vs[135].0[3] = f64::NEG_INFINITY;
+        assert_eq!(sum(&vs), [true, false, false, false]);
     }
 }
