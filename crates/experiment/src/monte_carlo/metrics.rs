@@ -97,7 +97,7 @@ pub(crate) fn euler(q: &nalgebra::Quaternion<f64>) -> EulerAngles {
 /// The error of position and velocity, `(r̂ − r, V̂ − V)`, whose NEES the
 /// metrics give.
 #[must_use]
-pub fn pos_vel_error(est: &Estimate, truth: &NavState) -> SVector<f64, 6> {
+pub(crate) fn pos_vel_error(est: &Estimate, truth: &NavState) -> SVector<f64, 6> {
     let (er, ev) = (est.nav.r - truth.r, est.nav.v - truth.v);
     SVector::<f64, 6>::new(er.x, er.y, er.z, ev.x, ev.y, ev.z)
 }
@@ -122,8 +122,9 @@ impl Metrics {
     }
 
     /// [`Metrics::of`] with the NEES of position and of position with
-    /// velocity already computed (`nees_nested` of [`pos_vel_error`] and
-    /// the estimate's covariance, leading block 3; `None` is NaN).
+    /// velocity already computed: `nees_nested` of the error
+    /// `(r̂ − r, V̂ − V)` and the estimate's 6 × 6 covariance, leading block
+    /// 3 (`None` is NaN).
     #[must_use]
     pub fn with_nees(
         est: &Estimate,
