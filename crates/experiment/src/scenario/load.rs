@@ -154,11 +154,7 @@ fn table_at<'a>(
 /// [`WHOLE_TABLES`]), anything else is replaced.
 fn merge(base: &mut toml::Table, top: toml::Table, prefix: &str) {
     for (k, v) in top {
-        let path = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let path = super::dotted(prefix, &k);
         match (base.get_mut(&k), v) {
             (Some(toml::Value::Table(b)), toml::Value::Table(t))
                 if !WHOLE_TABLES.contains(&path.as_str()) =>
@@ -302,11 +298,7 @@ pub type Origins = std::collections::BTreeMap<String, String>;
 
 fn trace(t: &toml::Table, prefix: &str, origin: &str, out: &mut Origins) {
     for (k, v) in t {
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let key = super::dotted(prefix, &k);
         match v {
             toml::Value::Table(sub) => {
                 if WHOLE_TABLES.contains(&key.as_str()) {

@@ -616,6 +616,16 @@ impl Scenario {
     }
 }
 
+/// `prefix.key`, or `key` at the top (`prefix` empty): the dotted key of
+/// a TOML value.
+pub(crate) fn dotted(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() {
+        key.to_owned()
+    } else {
+        format!("{prefix}.{key}")
+    }
+}
+
 /// The leaves of a TOML table as `(dotted key, value)` in the table's
 /// order: arrays whole, and an empty table a leaf of its own (so that it
 /// is seen, not silently dropped). `sins check --explain` and the sweep
@@ -623,11 +633,7 @@ impl Scenario {
 pub(crate) fn leaves(t: &toml::Table) -> Vec<(String, toml::Value)> {
     fn walk(t: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
         for (k, v) in t {
-            let key = if prefix.is_empty() {
-                k.clone()
-            } else {
-                format!("{prefix}.{k}")
-            };
+            let key = dotted(prefix, k);
             match v {
                 toml::Value::Table(sub) if !sub.is_empty() => walk(sub, &key, out),
                 v => out.push((key, v.clone())),
