@@ -298,7 +298,7 @@ pub type Origins = std::collections::BTreeMap<String, String>;
 
 fn trace(t: &toml::Table, prefix: &str, origin: &str, out: &mut Origins) {
     for (k, v) in t {
-        let key = super::dotted(prefix, &k);
+        let key = super::dotted(prefix, k);
         match v {
             toml::Value::Table(sub) => {
                 if WHOLE_TABLES.contains(&key.as_str()) {
