@@ -12,7 +12,7 @@ use sins_experiment::{
 };
 use sins_strapdown::paper::batch::Isa;
 
-use super::{Bar, commit, interrupted, interrupted_code, load, put, resolved, stage};
+use crate::common::{Bar, commit, interrupted, interrupted_code, load, put, resolved, stage};
 
 /// `sins run`'s arguments.
 pub struct RunArgs {

@@ -1,0 +1,166 @@
+//! `sins plot`: the figures of a result directory.
+
+use std::process::ExitCode;
+
+/// `rms.csv` as columns by name (an empty field is NaN).
+pub(crate) fn read_rms(path: &std::path::Path) -> Result<Vec<(String, Vec<f64>)>, String> {
+    const MAX: u64 = 1 << 29;
+    let len = std::fs::metadata(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .len();
+    if len > MAX {
+        return Err(format!("{}: larger than {MAX} bytes", path.display()));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .ok_or_else(|| format!("{}: empty", path.display()))?;
+    let mut cols: Vec<(String, Vec<f64>)> = header
+        .split(',')
+        .map(|h| (h.trim().to_owned(), Vec::new()))
+        .collect();
+    for (i, l) in lines.enumerate() {
+        let fields: Vec<&str> = l.split(',').collect();
+        if fields.len() != cols.len() {
+            return Err(format!(
+                "{}, line {}: {} fields, the header has {}",
+                path.display(),
+                i + 2,
+                fields.len(),
+                cols.len()
+            ));
+        }
+        for (c, f) in cols.iter_mut().zip(fields) {
+            let f = f.trim();
+            let v = if f.is_empty() {
+                f64::NAN
+            } else {
+                f.parse::<f64>().map_err(|_| {
+                    format!("{}, line {}: `{f}` is not a number", path.display(), i + 2)
+                })?
+            };
+            c.1.push(v);
+        }
+    }
+    Ok(cols)
+}
+
+pub(crate) fn plot_cmd(dir: &std::path::Path, out: &std::path::Path) -> Result<(), ExitCode> {
+    use sins_plot::{COLORS, Chart, Legend, Series};
+    let bad = |msg: String| {
+        eprintln!("error: {msg}");
+        ExitCode::from(2)
+    };
+    let cols = read_rms(&dir.join("rms.csv")).map_err(bad)?;
+    let col = |name: &str| -> Result<&[f64], ExitCode> {
+        cols.iter()
+            .find(|(h, _)| h == name)
+            .map(|(_, v)| v.as_slice())
+            .ok_or_else(|| {
+                bad(format!(
+                    "{}: no column `{name}` (not an rms.csv of `sins run`?)",
+                    dir.join("rms.csv").display()
+                ))
+            })
+    };
+    // The summary gives the title and the NEES bounds; a directory without
+    // a readable one (an older sins, a copied rms.csv) is still plotted.
+    let summary = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| sins_experiment::files::summary::RunSummary::from_json(&t).ok());
+    let name = summary
+        .as_ref()
+        .map_or_else(|| "run".to_owned(), |s| s.scenario.clone());
+    let runs = summary.as_ref().map_or(0, |s| s.runs);
+    let t = col("t")?;
+    let pts = |y: &[f64]| t.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
+    let chart = |title: String, y_label: &str, series: Vec<Series>| Chart {
+        title,
+        x_label: "t, s".into(),
+        y_label: y_label.into(),
+        series,
+        log_x: false,
+        log_y: false,
+        band: None,
+        vbands: None,
+        legend: Legend::Upper,
+    };
+    let mut position = vec![
+        Series::line("3-D", pts(col("rms_pos")?), COLORS[5]),
+        Series::line("x (north)", pts(col("rms_pos_x")?), COLORS[0]),
+        Series::line("y (east)", pts(col("rms_pos_y")?), COLORS[1]),
+        Series::line("z (down)", pts(col("rms_pos_z")?), COLORS[2]),
+    ];
+    // The 3-D RMS's 95 % band and the filter's mean σ, where the file has
+    // them (an rms.csv of an older sins may not).
+    let optional = |name: &str| {
+        cols.iter()
+            .find(|(h, _)| h == name)
+            .map(|(_, v)| v.as_slice())
+            .filter(|v| v.iter().any(|x| x.is_finite()))
+    };
+    if let (Some(lo), Some(hi)) = (optional("rms_pos_lo95"), optional("rms_pos_hi95")) {
+        position.push(Series::line("3-D, 95 % band", pts(lo), COLORS[5]).dashed());
+        position.push(Series::line("", pts(hi), COLORS[5]).dashed());
+    }
+    if let Some(sigma) = optional("sigma_pos") {
+        position.push(Series::line("3-D, the filter's σ", pts(sigma), COLORS[4]));
+    }
+    let mut velocity = vec![Series::line("3-D", pts(col("rms_vel")?), COLORS[0])];
+    if let Some(sigma) = optional("sigma_vel") {
+        velocity.push(Series::line("3-D, the filter's σ", pts(sigma), COLORS[4]));
+    }
+    let mut attitude = vec![Series::line("angle", pts(col("rms_att_deg")?), COLORS[3])];
+    if let Some(sigma) = optional("sigma_att_deg") {
+        attitude.push(Series::line("the filter's σ", pts(sigma), COLORS[4]));
+    }
+    let rms = [
+        chart(
+            format!("{name}: position RMS over {runs} realisations"),
+            "m",
+            position,
+        ),
+        chart("velocity RMS".into(), "m/s", velocity),
+        chart("attitude-error RMS".into(), "deg", attitude),
+    ];
+    sins_plot::register_font().map_err(|e| bad(e.to_string()))?;
+    let fail = |e: sins_plot::PlotError| {
+        eprintln!("error: {e}");
+        ExitCode::FAILURE
+    };
+    sins_plot::save(&out.join("rms"), &rms).map_err(fail)?;
+    let nees = col("nees_pos")?;
+    let mut written = vec!["rms.png", "rms.svg"];
+    if nees.iter().any(|v| v.is_finite()) {
+        let finite = |[a, b]: [f64; 2]| (a.is_finite() && b.is_finite()).then_some((a, b));
+        let b95 = summary
+            .as_ref()
+            .and_then(|s| finite(s.last.nees_position_bounds_95));
+        let b999 = summary
+            .as_ref()
+            .and_then(|s| s.consistency.as_ref())
+            .and_then(|c| finite(c.nees_position_band_999));
+        let mut series = vec![Series::line("average position NEES", pts(nees), COLORS[0])];
+        if let Some((lo, hi)) = b95 {
+            let flat = |v: f64| vec![(t[0], v), (t[t.len() - 1], v)];
+            series.push(Series::line("95 % lower bound", flat(lo), COLORS[2]).dashed());
+            series.push(Series::line("95 % upper bound", flat(hi), COLORS[4]).dashed());
+        }
+        let (lo, hi) = nees
+            .iter()
+            .filter(|v| v.is_finite() && **v > 0.0)
+            .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
+        let mut c = chart(
+            format!("{name}: average position NEES (3 dof)"),
+            "NEES",
+            series,
+        );
+        c.log_y = hi > 100.0 * lo;
+        c.band = b999.map(|(a, b)| (a, b, "99.9 % band".to_owned()));
+        sins_plot::save(&out.join("nees"), &[c]).map_err(fail)?;
+        written.extend(["nees.png", "nees.svg"]);
+    }
+    println!("{}: {}", out.display(), written.join(", "));
+    Ok(())
+}
