@@ -41,10 +41,13 @@
 //! IMU sample with `--rate imu`); epochs before it (the standing period of
 //! the alignment, or before the IMU log begins) have none.
 
+mod constraints;
 mod inputs;
 mod output;
 mod report;
 mod run;
+mod runner;
+mod smooth;
 mod start;
 
 use sins_strapdown::paper::FilterKind;

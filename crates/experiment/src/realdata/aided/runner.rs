@@ -1,0 +1,324 @@
+//! The filter and everything it accumulates while the logs stream by:
+//! one step per IMU sample, the GNSS epochs as they come, the constraints.
+
+use nalgebra::{Matrix2, Vector3};
+use sins_aided::constraints::{NonHolonomic, Odometer, ZeroRate, ZeroVelocity};
+use sins_aided::init::reset_heading;
+use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState, Navigator};
+use sins_logs::csv::CsvText;
+use sins_logs::gnss::Quality;
+use sins_logs::nav::COLUMNS;
+use sins_strapdown::mechanization::wgs84::Increment;
+use sins_ukf::consistency::chi2_quantile_exact;
+use sins_ukf::{Filter, FilterError, Manifold, Measurement, Process, Update};
+
+use super::constraints::{NhcState, StillState, still_state};
+use super::inputs::{Clock, Epoch, TruthCursor, position_cov, velocity_cov};
+use super::output::{Out, STATE_COLUMNS, UPDATE_COLUMNS, nis_of};
+use super::report::EpochResult;
+use super::smooth::Smoothing;
+use super::{GATE_RECOVERY_S, input};
+use crate::realdata::LogRunError;
+use crate::scenario::{AidedFilter, EarthSettings};
+
+/// How the heading was set from the course: time, heading, σ, speed.
+pub(super) type YawInfo = Option<(f64, f64, f64, f64)>;
+/// An update's NIS, whether it was applied (1, 0; NaN: not made) and its
+/// innovation.
+pub(super) type UpdateRow = (f64, f64, Vector3<f64>);
+
+/// Where the smoother's nodes are: the rows of `nav.csv` (time, used,
+/// node), of `states.csv` (time, node), and the epochs scored (node).
+#[derive(Default)]
+pub(super) struct Marks {
+    pub(super) nav: Vec<(f64, bool, usize)>,
+    pub(super) states: Vec<(f64, usize)>,
+    pub(super) results: Vec<usize>,
+}
+
+/// The filter and everything it accumulates while the logs stream by.
+pub(super) struct Runner<'a, F, const D: usize> {
+    pub(super) earth: &'a EarthSettings,
+    pub(super) epochs: &'a [Epoch],
+    pub(super) nav: Navigator<F, D>,
+    pub(super) out: Out,
+    pub(super) results: Vec<EpochResult>,
+    pub(super) truth: Option<TruthCursor>,
+    pub(super) rate_imu: bool,
+    pub(super) align_start: bool,
+    pub(super) gate: f64,
+    pub(super) gate2: f64,
+    pub(super) yaw: YawInfo,
+    pub(super) yaw_known: bool,
+    pub(super) withheld: u64,
+    pub(super) rejected_since: Option<f64>,
+    pub(super) recoveries: u64,
+    pub(super) pos_nis: Vec<f64>,
+    pub(super) vel_nis: Vec<f64>,
+    pub(super) nhc: NhcState,
+    pub(super) next: usize,
+    pub(super) samples: u64,
+    pub(super) used_since_row: bool,
+    pub(super) marks: Marks,
+    pub(super) still: Option<StillState>,
+    /// Fine alignment: zero-velocity updates until this time.
+    pub(super) fine_until: f64,
+    pub(super) fine: (u64, u64),
+    /// Odometer updates (applied, rejected) and their gate (1 dof).
+    pub(super) odo: (u64, u64),
+    pub(super) gate1: f64,
+}
+
+pub(super) fn fail(e: &FilterError, t: f64) -> LogRunError {
+    input(format!("the filter failed at t = {t:.3} s: {e}"))
+}
+
+impl<'a, F, const D: usize> Runner<'a, F, D>
+where
+    InsState: Manifold<D>,
+    F: Filter<InsState, D> + Smoothing<D>,
+    for<'b> InsProcess<'b>: Process<InsState, D>,
+    GnssPosition: Measurement<InsState, D, 3>,
+    GnssVelocity: Measurement<InsState, D, 3>,
+    NonHolonomic: Measurement<InsState, D, 2>,
+    ZeroVelocity: Measurement<InsState, D, 3>,
+    ZeroRate: Measurement<InsState, D, 3>,
+    Odometer: Measurement<InsState, D, 1>,
+{
+    /// The runner at the start epoch with `nav` holding the filter: no
+    /// update made yet, the heading not known, no fine alignment (the
+    /// caller sets what its start decided: `rate_imu`, `align_start`,
+    /// `fine_until`, `yaw_known`, `next`).
+    pub(super) fn new(
+        earth: &'a EarthSettings,
+        af: &AidedFilter,
+        epochs: &'a [Epoch],
+        nav: Navigator<F, D>,
+        clock: Clock,
+        truth: Option<TruthCursor>,
+        dt: f64,
+    ) -> Self {
+        let gate = |dof: f64| chi2_quantile_exact(earth.aiding.gate_probability, dof);
+        Self {
+            earth,
+            epochs,
+            nav,
+            out: Out {
+                nav: CsvText::new(&COLUMNS),
+                updates: CsvText::new(&UPDATE_COLUMNS),
+                states: CsvText::new(&STATE_COLUMNS),
+                clock,
+            },
+            results: Vec::with_capacity(epochs.len()),
+            truth,
+            rate_imu: false,
+            align_start: false,
+            fine_until: f64::NEG_INFINITY,
+            gate: gate(3.0),
+            gate2: gate(2.0),
+            yaw: None,
+            yaw_known: false,
+            withheld: 0,
+            rejected_since: None,
+            recoveries: 0,
+            pos_nis: Vec::new(),
+            vel_nis: Vec::new(),
+            nhc: NhcState::default(),
+            next: 0,
+            samples: 0,
+            used_since_row: false,
+            marks: Marks::default(),
+            still: still_state(earth, af, dt),
+            fine: (0, 0),
+            odo: (0, 0),
+            gate1: gate(1.0),
+        }
+    }
+
+    /// Epoch `k` with the filter at its time; `first`: the start epoch.
+    pub(super) fn epoch(&mut self, k: usize, first: bool) -> Result<bool, LogRunError> {
+        let e = self.epochs[k];
+        let nan = Vector3::repeat(f64::NAN);
+        let (mut pos, mut vel) = ((f64::NAN, f64::NAN, nan), (f64::NAN, f64::NAN, nan));
+        let mut used = false;
+        if e.outage.is_some() {
+            self.withheld += 1;
+        } else if first && self.align_start {
+            used = true; // the alignment put the filter here
+        } else if e.t <= self.fine_until && !self.yaw_known {
+            // Fine alignment with the heading unknown: zero velocity only
+            // (the antenna's lever arm would turn the fixes into a heading
+            // measurement the linearisation cannot take).
+        } else {
+            if let Some(st) = &mut self.still
+                && e.speed > self.earth.constraints.still.gnss_speed
+            {
+                st.last_fast = e.t;
+            }
+            self.heading(&e)?;
+            (pos, vel, used) = self.gnss(&e)?;
+        }
+        let clock = self.out.clock;
+        self.out.updates.row(&[
+            clock.gps(e.t),
+            e.t,
+            pos.0,
+            pos.1,
+            vel.0,
+            vel.1,
+            pos.2.x,
+            pos.2.y,
+            pos.2.z,
+            vel.2.x,
+            vel.2.y,
+            vel.2.z,
+        ]);
+        self.record(&e, used)?;
+        Ok(used)
+    }
+
+    /// The heading from the GNSS course, once the speed allows.
+    pub(super) fn heading(&mut self, e: &Epoch) -> Result<(), LogRunError> {
+        let s = &self.earth.start_mode;
+        if self.yaw_known || e.speed < s.yaw_speed_mps {
+            return Ok(());
+        }
+        let sigma = (e.speed_sigma / e.speed).hypot(s.course_sigma);
+        let (x, p, _) =
+            reset_heading::<D>(self.nav.state(), &self.nav.covariance(), e.course, sigma);
+        self.nav.reset(x, p).map_err(|er| fail(&er, e.t))?;
+        self.yaw_known = true;
+        self.yaw = Some((e.t, e.course, sigma, e.speed));
+        Ok(())
+    }
+
+    /// The GNSS updates of an epoch: (NIS, used, innovation) of the position
+    /// and of the velocity, and whether either was applied.
+    pub(super) fn gnss(&mut self, e: &Epoch) -> Result<(UpdateRow, UpdateRow, bool), LogRunError> {
+        let gate = match self.rejected_since {
+            Some(t0) if e.t - t0 >= GATE_RECOVERY_S => {
+                self.recoveries += 1;
+                f64::INFINITY
+            }
+            _ => self.gate,
+        };
+        let u = self
+            .nav
+            .position(&e.rec.pos, &position_cov(e, self.earth), gate)
+            .map_err(|er| fail(&er, e.t))?;
+        match u {
+            Update::Applied(_) => self.rejected_since = None,
+            Update::Rejected(_) => {
+                self.rejected_since.get_or_insert(e.t);
+            }
+        }
+        let mut used = matches!(u, Update::Applied(_));
+        let pos = nis_of(&u);
+        self.pos_nis.push(pos.0);
+        let nan = (f64::NAN, f64::NAN, Vector3::repeat(f64::NAN));
+        let vel = match e.rec.vel {
+            Some((v, c)) if self.earth.aiding.use_velocity => {
+                let cov = velocity_cov(&c, e.rec.quality, self.earth);
+                let u = self
+                    .nav
+                    .velocity(&v, &cov, gate, self.earth.aiding.velocity_latency_s)
+                    .map_err(|er| fail(&er, e.t))?;
+                used |= matches!(u, Update::Applied(_));
+                let r = nis_of(&u);
+                self.vel_nis.push(r.0);
+                r
+            }
+            _ => nan,
+        };
+        Ok((pos, vel, used))
+    }
+
+    /// The epoch's rows and its result for the scores.
+    pub(super) fn record(&mut self, e: &Epoch, used: bool) -> Result<(), LogRunError> {
+        let (ant, pa) = self.nav.antenna();
+        let x = *self.nav.state();
+        let p = self.nav.covariance();
+        let node = self.nav.filter_mut().mark();
+        if !self.rate_imu {
+            self.out.row(e.t, &x, &p, &ant, used);
+        }
+        self.out.state(e.t, &x, &p);
+        if let Some(n) = node {
+            if !self.rate_imu {
+                self.marks.nav.push((e.t, used, n));
+            }
+            self.marks.states.push((e.t, n));
+            self.marks.results.push(n);
+        }
+        let lever = self.earth.lever_arm;
+        let truth = match &mut self.truth {
+            Some(tc) => tc
+                .at(e.t)?
+                .map(|(pos, _, att)| (pos.offset_ned(&(att * lever)), Matrix2::zeros())),
+            None => (e.rec.quality == Quality::Fix).then(|| {
+                (
+                    e.rec.pos,
+                    e.rec.pos_cov.fixed_view::<2, 2>(0, 0).into_owned(),
+                )
+            }),
+        };
+        self.results.push(EpochResult {
+            t: e.t,
+            outage: e.outage,
+            ant,
+            p_h: pa.fixed_view::<2, 2>(0, 0).into_owned(),
+            truth,
+        });
+        Ok(())
+    }
+
+    /// One IMU interval ending at `t_k`: split at the GNSS epochs inside
+    /// it, then the constraints and (`--rate imu`) the row.
+    pub(super) fn interval(
+        &mut self,
+        mut inc: Increment,
+        t_k: f64,
+        odo: Option<f64>,
+    ) -> Result<(), LogRunError> {
+        self.samples += 1;
+        let whole = inc;
+        let mut t_now = t_k - inc.dt;
+        while self.next < self.epochs.len() && self.epochs[self.next].t <= t_k {
+            let te = self.epochs[self.next].t;
+            if te > t_now {
+                let (a, b) = inc.split((te - t_now) / (t_k - t_now));
+                self.nav.propagate(&a).map_err(|e| fail(&e, te))?;
+                inc = b;
+                t_now = te;
+            }
+            self.used_since_row |= self.epoch(self.next, false)?;
+            self.next += 1;
+        }
+        if inc.dt > 0.0 {
+            self.nav.propagate(&inc).map_err(|e| fail(&e, t_k))?;
+        }
+        // The whole interval (not the part after a split at an epoch), so that
+        // the rates and the yaw rate see all of it.
+        self.constraints(&whole, t_k)?;
+        if let Some(speed) = odo {
+            self.odometer(&whole, t_k, speed)?;
+        }
+        // After the epochs inside the interval, so that their speed vetoes.
+        let still = self.detect(&whole, t_k);
+        if t_k <= self.fine_until {
+            self.fine_align(&whole, t_k)?;
+        } else if let Some(mean_rate) = still {
+            self.stand(&whole, t_k, &mean_rate)?;
+        }
+        if self.rate_imu {
+            let (ant, _) = self.nav.antenna();
+            let x = *self.nav.state();
+            let used = std::mem::take(&mut self.used_since_row);
+            self.out.row(t_k, &x, &self.nav.covariance(), &ant, used);
+            if let Some(n) = self.nav.filter_mut().mark() {
+                self.marks.nav.push((t_k, used, n));
+            }
+        }
+        Ok(())
+    }
+}
