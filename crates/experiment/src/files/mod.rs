@@ -2,6 +2,7 @@
 //! commands that turn one realisation or one log into files (`simulate`,
 //! `navigate`, `allan`).
 
+mod columns;
 pub mod earth;
 pub mod logs;
 pub mod output;
