@@ -307,12 +307,22 @@ fn windows(epochs: &[EpochError]) -> Vec<(f64, f64)> {
     out
 }
 
+/// The report's figures, each as PNG and SVG in `out`.
 fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
     register_font()?;
+    figure_track(out, m, done)?;
+    figure_errors(out, m, done)?;
+    figure_outage_ends(out, m, done)?;
+    figure_still(out, m, done)?;
+    figure_smoothed(out, m, done)?;
+    figure_nis(out, m, done)
+}
+
+/// The RTK track with the withheld epochs and the estimate inside the outages.
+fn figure_track(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
     let main = &done[0].run;
     let ep = &main.epochs;
     let c = COLORS;
-    // Track.
     let track: Vec<(f64, f64)> = ep
         .iter()
         .filter_map(|e| e.truth_ne.map(|p| (p[1], p[0])))
@@ -332,11 +342,11 @@ fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
         .collect();
     save(
         &out.join("track"),
-        &[Chart {
-            title: "drive_0708: the RTK track, outages of the data's protocol".into(),
-            x_label: "east, m".into(),
-            y_label: "north, m".into(),
-            series: vec![
+        &[Chart::new(
+            "drive_0708: the RTK track, outages of the data's protocol",
+            "east, m",
+            "north, m",
+            vec![
                 Series::line("RTK-fixed track", track, c[5]),
                 Series::line("withheld (outage) epochs", withheld, c[1]).markers(),
                 Series::line(
@@ -346,14 +356,16 @@ fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
                 )
                 .markers(),
             ],
-            log_x: false,
-            log_y: false,
-            band: None,
-            vbands: None,
-            legend: Legend::Upper,
-        }],
+        )],
     )?;
-    // Errors with 3σ.
+    Ok(())
+}
+
+/// The main run's horizontal error with its 3σ, and the vertical error.
+fn figure_errors(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
+    let main = &done[0].run;
+    let ep = &main.epochs;
+    let c = COLORS;
     let spans = windows(ep);
     let h: Vec<(f64, f64)> = ep
         .iter()
@@ -367,34 +379,31 @@ fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
     save(
         &out.join("errors"),
         &[
-            Chart {
-                title: format!("{}: horizontal error at the antenna", m.variant[0].label),
-                x_label: "time after the first GNSS epoch, s".into(),
-                y_label: "m".into(),
-                series: vec![
+            Chart::new(
+                format!("{}: horizontal error at the antenna", m.variant[0].label),
+                "time after the first GNSS epoch, s",
+                "m",
+                vec![
                     Series::line("horizontal error", h, c[0]),
                     Series::line("3σ (largest axis)", s3, c[1]).dashed(),
                 ],
-                log_x: false,
-                log_y: false,
-                band: None,
-                vbands: Some((spans.clone(), "GNSS outage".into())),
-                legend: Legend::Upper,
-            },
-            Chart {
-                title: "vertical error at the antenna".into(),
-                x_label: "time after the first GNSS epoch, s".into(),
-                y_label: "m".into(),
-                series: vec![Series::line("|vertical error|", v, c[2])],
-                log_x: false,
-                log_y: false,
-                band: None,
-                vbands: Some((spans.clone(), "GNSS outage".into())),
-                legend: Legend::Upper,
-            },
+            )
+            .vbands(spans.clone(), "GNSS outage"),
+            Chart::new(
+                "vertical error at the antenna",
+                "time after the first GNSS epoch, s",
+                "m",
+                vec![Series::line("|vertical error|", v, c[2])],
+            )
+            .vbands(spans.clone(), "GNSS outage"),
         ],
     )?;
-    // Outage-end errors of every variant on the first schedule.
+    Ok(())
+}
+
+/// The outage-end errors of every variant on the first schedule.
+fn figure_outage_ends(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
+    let main = &done[0].run;
     let mut series = Vec::new();
     for (i, d) in done
         .iter()
@@ -433,45 +442,51 @@ fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
     );
     save(
         &out.join("outage_ends"),
-        &[Chart {
-            title: "outage-end horizontal error, the data's protocol".into(),
-            x_label: "outage".into(),
-            y_label: "m".into(),
+        &[Chart::new(
+            "outage-end horizontal error, the data's protocol",
+            "outage",
+            "m",
             series,
-            log_x: false,
-            log_y: true,
-            band: None,
-            vbands: None,
-            legend: Legend::Upper,
-        }],
+        )
+        .log_y()],
     )?;
-    // The stationarity detector over the GNSS speed.
+    Ok(())
+}
+
+/// The stationarity detector's standing periods over the GNSS speed.
+fn figure_still(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
+    let main = &done[0].run;
+    let c = COLORS;
     if let Some(st) = &main.summary.still {
         let speed: Vec<(f64, f64)> = main.gnss_speed.clone();
         let periods: Vec<(f64, f64)> = st.periods_s.iter().map(|[a, b]| (*a, *b)).collect();
         save(
             &out.join("still"),
-            &[Chart {
-                title: format!(
+            &[Chart::new(
+                format!(
                     "{}: standing periods found by the detector (from the filter's start)",
                     m.variant[0].label
                 ),
-                x_label: "time after the first GNSS epoch, s".into(),
-                y_label: "GNSS horizontal speed, m/s".into(),
-                series: vec![Series::line(
+                "time after the first GNSS epoch, s",
+                "GNSS horizontal speed, m/s",
+                vec![Series::line(
                     "GNSS speed (every epoch, withheld too)",
                     speed,
                     c[0],
                 )],
-                log_x: false,
-                log_y: false,
-                band: None,
-                vbands: Some((periods, "detector: standing (ZUPT, ZARU)".into())),
-                legend: Legend::Upper,
-            }],
+            )
+            .vbands(periods, "detector: standing (ZUPT, ZARU)")],
         )?;
     }
-    // Forward against smoothed.
+    Ok(())
+}
+
+/// The horizontal error inside the outages: forward against smoothed.
+fn figure_smoothed(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
+    let main = &done[0].run;
+    let ep = &main.epochs;
+    let c = COLORS;
+    let spans = windows(ep);
     if let Some(sv) = smoothed_variant(m)
         && let Some(sd) = done.iter().find(|d| d.schedule == 0 && d.variant == sv)
     {
@@ -483,23 +498,27 @@ fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
         };
         save(
             &out.join("smoothed"),
-            &[Chart {
-                title: "horizontal error inside the outages: forward and smoothed".into(),
-                x_label: "time after the first GNSS epoch, s".into(),
-                y_label: "m".into(),
-                series: vec![
+            &[Chart::new(
+                "horizontal error inside the outages: forward and smoothed",
+                "time after the first GNSS epoch, s",
+                "m",
+                vec![
                     Series::line(m.variant[0].label.clone(), h(ep), c[0]).markers(),
                     Series::line(m.variant[sv].label.clone(), h(&sd.run.epochs), c[2]).markers(),
                 ],
-                log_x: false,
-                log_y: true,
-                band: None,
-                vbands: Some((spans.clone(), "GNSS outage".into())),
-                legend: Legend::Lower,
-            }],
+            )
+            .log_y()
+            .vbands(spans.clone(), "GNSS outage")
+            .legend(Legend::Lower)],
         )?;
     }
-    // NIS.
+    Ok(())
+}
+
+/// The main run's GNSS position NIS with its 95 % interval.
+fn figure_nis(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
+    let main = &done[0].run;
+    let c = COLORS;
     let (lo, hi) = (main.summary.nis.bounds_95[0], main.summary.nis.bounds_95[1]);
     let mut nis = Vec::new();
     for l in main.updates.lines().skip(1) {
@@ -513,17 +532,15 @@ fn figures(out: &Path, m: &Manifest, done: &[Done]) -> Result<()> {
     }
     save(
         &out.join("nis"),
-        &[Chart {
-            title: format!("{}: GNSS position NIS", m.variant[0].label),
-            x_label: "time after the first GNSS epoch, s".into(),
-            y_label: "NIS (3 dof)".into(),
-            series: vec![Series::line("position NIS", nis, c[0]).markers()],
-            log_x: false,
-            log_y: true,
-            band: Some((lo, hi, "95 % χ²(3) interval".into())),
-            vbands: None,
-            legend: Legend::Lower,
-        }],
+        &[Chart::new(
+            format!("{}: GNSS position NIS", m.variant[0].label),
+            "time after the first GNSS epoch, s",
+            "NIS (3 dof)",
+            vec![Series::line("position NIS", nis, c[0]).markers()],
+        )
+        .log_y()
+        .band(lo, hi, "95 % χ²(3) interval")
+        .legend(Legend::Lower)],
     )?;
     Ok(())
 }
@@ -567,6 +584,7 @@ fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<String> {
     v.insert("inside", pct(x.inside_3sigma));
     v.insert("rms", n(x.rms_h_m));
     v.insert("run_time", format!("{:.3}", median(&timings.main)));
+    v.insert("machine", crate::paper::report::machine());
     v.insert("timed_runs", timings.main.len().to_string());
     let sv = smoothed_variant(m).context("the manifest has no smoothed variant")?;
     let sm = &done

@@ -503,7 +503,7 @@ fn figure(
     merged: &[Result<sins_experiment::Merged, RunError>],
     stem: &Path,
 ) -> Result<(), String> {
-    use sins_plot::{COLORS, Chart, Legend, Series};
+    use sins_plot::{COLORS, Chart, Series};
     let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
     let axis = sw.keys().iter().position(|k| {
         sw.points().iter().all(|p| {
@@ -570,23 +570,17 @@ fn figure(
             Series::line(label, pts, COLORS[i % COLORS.len()])
         })
         .collect();
-    let chart = Chart {
-        title: format!(
-            "sweep {}",
-            sw.path().file_name().map_or_else(
-                || sw.path().display().to_string(),
-                |n| n.to_string_lossy().into_owned()
-            )
-        ),
-        x_label: axis.map_or("point".to_owned(), |a| sw.keys()[a].clone()),
-        y_label: "final RMS position, m".into(),
-        series,
-        log_x,
-        log_y,
-        band: None,
-        vbands: None,
-        legend: Legend::Upper,
-    };
+    let title = format!(
+        "sweep {}",
+        sw.path().file_name().map_or_else(
+            || sw.path().display().to_string(),
+            |n| n.to_string_lossy().into_owned()
+        )
+    );
+    let x_label = axis.map_or("point".to_owned(), |a| sw.keys()[a].clone());
+    let mut chart = Chart::new(title, x_label, "final RMS position, m", series);
+    chart.log_x = log_x;
+    chart.log_y = log_y;
     sins_plot::register_font().map_err(|e| e.to_string())?;
     sins_plot::save(stem, &[chart]).map_err(|e| e.to_string())
 }

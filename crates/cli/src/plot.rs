@@ -47,7 +47,7 @@ pub(crate) fn read_rms(path: &std::path::Path) -> Result<Vec<(String, Vec<f64>)>
 }
 
 pub(crate) fn plot_cmd(dir: &std::path::Path, out: &std::path::Path) -> Result<(), ExitCode> {
-    use sins_plot::{COLORS, Chart, Legend, Series};
+    use sins_plot::{COLORS, Chart, Series};
     let bad = |msg: String| {
         eprintln!("error: {msg}");
         ExitCode::from(2)
@@ -75,16 +75,8 @@ pub(crate) fn plot_cmd(dir: &std::path::Path, out: &std::path::Path) -> Result<(
     let runs = summary.as_ref().map_or(0, |s| s.runs);
     let t = col("t")?;
     let pts = |y: &[f64]| t.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
-    let chart = |title: String, y_label: &str, series: Vec<Series>| Chart {
-        title,
-        x_label: "t, s".into(),
-        y_label: y_label.into(),
-        series,
-        log_x: false,
-        log_y: false,
-        band: None,
-        vbands: None,
-        legend: Legend::Upper,
+    let chart = |title: String, y_label: &str, series: Vec<Series>| {
+        Chart::new(title, "t, s", y_label, series)
     };
     let mut position = vec![
         Series::line("3-D", pts(col("rms_pos")?), COLORS[5]),

@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 
-use sins_plot::{COLORS, Chart, Legend, Series};
+use sins_plot::{COLORS, Chart, Series};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stem = std::env::args_os().nth(1).map_or_else(
@@ -28,21 +28,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let lower = rms.iter().map(|&(t, r)| (t, r * (1.0 - half))).collect();
     let upper = rms.iter().map(|&(t, r)| (t, r * (1.0 + half))).collect();
     let sigma = t.iter().map(|&t| (t, 0.3 * t.sqrt())).collect();
-    let chart = Chart {
-        title: "a position RMS with its band".into(),
-        x_label: "t, s".into(),
-        y_label: "m".into(),
-        series: vec![
+    let chart = Chart::new(
+        "a position RMS with its band",
+        "t, s",
+        "m",
+        vec![
             Series::area("95 % band", lower, upper, COLORS[0]),
             Series::line("RMS", rms, COLORS[0]),
             Series::line("the filter's σ", sigma, COLORS[4]).dashed(),
         ],
-        log_x: false,
-        log_y: false,
-        band: Some((0.5, 1.0, "a tolerance".into())),
-        vbands: Some((vec![(40.0, 55.0)], "an outage".into())),
-        legend: Legend::Upper,
-    };
+    )
+    .band(0.5, 1.0, "a tolerance")
+    .vbands(vec![(40.0, 55.0)], "an outage");
     sins_plot::register_font()?;
     sins_plot::save(&stem, &[chart])?;
     println!("wrote {0}.png and {0}.svg", stem.display());

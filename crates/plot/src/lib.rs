@@ -114,6 +114,60 @@ pub struct Chart {
     pub legend: Legend,
 }
 
+impl Chart {
+    /// A chart of `series` with linear axes, no band and the legend upper
+    /// left; the methods below change what differs.
+    #[must_use]
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+        series: Vec<Series>,
+    ) -> Self {
+        Self {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series,
+            log_x: false,
+            log_y: false,
+            band: None,
+            vbands: None,
+            legend: Legend::Upper,
+        }
+    }
+    /// A logarithmic x axis.
+    #[must_use]
+    pub fn log_x(mut self) -> Self {
+        self.log_x = true;
+        self
+    }
+    /// A logarithmic y axis.
+    #[must_use]
+    pub fn log_y(mut self) -> Self {
+        self.log_y = true;
+        self
+    }
+    /// The horizontal band `[lo, hi]`, shaded, with its legend label.
+    #[must_use]
+    pub fn band(mut self, lo: f64, hi: f64, label: impl Into<String>) -> Self {
+        self.band = Some((lo, hi, label.into()));
+        self
+    }
+    /// Intervals of x shaded over the whole height, with one legend label.
+    #[must_use]
+    pub fn vbands(mut self, spans: Vec<(f64, f64)>, label: impl Into<String>) -> Self {
+        self.vbands = Some((spans, label.into()));
+        self
+    }
+    /// The legend's position.
+    #[must_use]
+    pub fn legend(mut self, legend: Legend) -> Self {
+        self.legend = legend;
+        self
+    }
+}
+
 /// Legend position, on the left side of the plot area.
 #[derive(Clone, Copy)]
 pub enum Legend {

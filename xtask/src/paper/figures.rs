@@ -22,20 +22,34 @@ fn rms_with_band(label: &str, e: &Exp, color: RGBColor) -> [Series; 2] {
 
 /// Draws every figure of the report into `out` (PNG and SVG).
 pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
+    time_figures(out, runs)?;
+    let paper_rms: Vec<(f64, f64)> = paper.table.iter().map(|r| (r[0], r[1])).collect();
+    let paper_time: Vec<(f64, f64)> = paper.table.iter().map(|r| (r[0], r[2])).collect();
+    let pick = |f: &dyn Fn(&RateRow) -> f64| -> Vec<(f64, f64)> {
+        runs.table
+            .iter()
+            .map(|r| (paper.table[r.index][0], f(r)))
+            .collect()
+    };
+    table_figure(out, &pick, &paper_rms, paper_time)?;
+    paper_fit(out, runs, &pick, &paper_rms)?;
+    beyond_figure(out, runs, &pick, paper_rms)
+}
+
+/// Figs. 1 and 2 and the mismatch: the position RMS over time.
+fn time_figures(out: &Path, runs: &Runs) -> Result<()> {
     let c = COLORS;
     let fig1 = runs.get("fig1");
     let mismatch = runs.get("mismatch");
     let fig2 = runs.get("fig2");
     let fig2cal = runs.get("fig2-calibrated");
-    let ekf = runs.get("fig1-ekf");
-    let table = &runs.table;
     save(
         &out.join("fig1"),
-        &[Chart {
-            title: "Fig. 1: 16 states, ideal sensor model".into(),
-            x_label: "time, s".into(),
-            y_label: "position RMS over realisations, m".into(),
-            series: vec![
+        &[Chart::new(
+            "Fig. 1: 16 states, ideal sensor model",
+            "time, s",
+            "position RMS over realisations, m",
+            vec![
                 Series::area(
                     "3-D, 95 % band",
                     fig1.series(|r| r.rms_pos_ci95.0),
@@ -48,40 +62,30 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
                 Series::line("east (y)", fig1.series(|r| r.rms_pos_axis[1]), c[2]).dashed(),
                 Series::line("down (z)", fig1.series(|r| r.rms_pos_axis[2]), c[3]).dashed(),
             ],
-            log_x: false,
-            log_y: false,
-            band: None,
-            vbands: None,
-            legend: Legend::Upper,
-        }],
+        )],
     )?;
     save(
         &out.join("mismatch"),
-        &[Chart {
-            title: "Model mismatch: 16-state filter on eq. (7) data".into(),
-            x_label: "time, s".into(),
-            y_label: "3-D position RMS, m".into(),
-            series: [
+        &[Chart::new(
+            "Model mismatch: 16-state filter on eq. (7) data",
+            "time, s",
+            "3-D position RMS, m",
+            [
                 rms_with_band("Fig. 1 (ideal sensor)", fig1, c[0]),
                 rms_with_band("mismatch (real sensor, ideal model)", mismatch, c[1]),
             ]
             .into_iter()
             .flatten()
             .collect(),
-            log_x: false,
-            log_y: false,
-            band: None,
-            vbands: None,
-            legend: Legend::Upper,
-        }],
+        )],
     )?;
     save(
         &out.join("fig2"),
-        &[Chart {
-            title: "Fig. 2: 28 states on the real sensor".into(),
-            x_label: "time, s".into(),
-            y_label: "3-D position RMS, m".into(),
-            series: [
+        &[Chart::new(
+            "Fig. 2: 28 states on the real sensor",
+            "time, s",
+            "3-D position RMS, m",
+            [
                 rms_with_band("Fig. 1 (16 states, ideal sensor)", fig1, c[0]),
                 rms_with_band("mismatch (16 states, real sensor)", mismatch, c[1]),
                 rms_with_band("28 states, from the prior mean", fig2, c[4]),
@@ -95,30 +99,29 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
             )
             .dashed()])
             .collect(),
-            log_x: false,
-            log_y: false,
-            band: None,
-            vbands: None,
-            legend: Legend::Upper,
-        }],
+        )],
     )?;
-    let paper_rms: Vec<(f64, f64)> = paper.table.iter().map(|r| (r[0], r[1])).collect();
-    let paper_time: Vec<(f64, f64)> = paper.table.iter().map(|r| (r[0], r[2])).collect();
-    let pick = |f: &dyn Fn(&RateRow) -> f64| -> Vec<(f64, f64)> {
-        table
-            .iter()
-            .map(|r| (paper.table[r.index][0], f(r)))
-            .collect()
-    };
+    Ok(())
+}
+
+/// The data-rate table as figures: the final RMS and the run time against
+/// the discretisation time, beside the paper's.
+fn table_figure(
+    out: &Path,
+    pick: &Pick<'_>,
+    paper_rms: &[(f64, f64)],
+    paper_time: Vec<(f64, f64)>,
+) -> Result<()> {
+    let c = COLORS;
     save(
         &out.join("table"),
         &[
-            Chart {
-                title: "Position RMS at 60 s vs discretisation time".into(),
-                x_label: "discretisation time, s".into(),
-                y_label: "3-D position RMS at 60 s, m".into(),
-                series: vec![
-                    final_band(&pick, "analytic", c[0]),
+            Chart::new(
+                "Position RMS at 60 s vs discretisation time",
+                "discretisation time, s",
+                "3-D position RMS at 60 s, m",
+                vec![
+                    final_band(pick, "analytic", c[0]),
                     Series::line(
                         "ours, per step, truth analytic (95 % band shaded)",
                         pick(&|r| r.get("analytic").final_rms()),
@@ -130,25 +133,23 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
                         c[1],
                     )
                     .dashed(),
-                    final_band(&pick, "common", c[2]),
+                    final_band(pick, "common", c[2]),
                     Series::line(
                         "ours, common noise path (819.2 Hz), truth analytic",
                         pick(&|r| r.get("common").final_rms()),
                         c[2],
                     ),
-                    Series::line("paper (MATLAB)", paper_rms.clone(), c[5]).markers(),
+                    Series::line("paper (MATLAB)", paper_rms.to_vec(), c[5]).markers(),
                 ],
-                log_x: true,
-                log_y: true,
-                band: None,
-                vbands: None,
-                legend: Legend::Lower,
-            },
-            Chart {
-                title: "Run time of the Monte Carlo vs discretisation time".into(),
-                x_label: "discretisation time, s".into(),
-                y_label: "wall time of the Monte Carlo, s".into(),
-                series: vec![
+            )
+            .log_x()
+            .log_y()
+            .legend(Legend::Lower),
+            Chart::new(
+                "Run time of the Monte Carlo vs discretisation time",
+                "discretisation time, s",
+                "wall time of the Monte Carlo, s",
+                vec![
                     Series::line(
                         "ours, truth analytic",
                         pick(&|r| r.get("analytic").mc.filter_wall_s),
@@ -163,31 +164,42 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
                     Series::line("paper (MATLAB, 2010 laptop, 50 runs)", paper_time, c[5])
                         .markers(),
                 ],
-                log_x: true,
-                log_y: true,
-                band: None,
-                vbands: None,
-                legend: Legend::Lower,
-            },
+            )
+            .log_x()
+            .log_y()
+            .legend(Legend::Lower),
         ],
     )?;
-    paper_fit(out, runs, &pick, &paper_rms)?;
+    Ok(())
+}
+
+/// Beyond the paper: the integrators compared, and UKF against EKF with
+/// the NEES.
+fn beyond_figure(
+    out: &Path,
+    runs: &Runs,
+    pick: &Pick<'_>,
+    paper_rms: Vec<(f64, f64)>,
+) -> Result<()> {
+    let c = COLORS;
+    let fig1 = runs.get("fig1");
+    let ekf = runs.get("fig1-ekf");
     let (lo, hi) = fig1.mc.nees_pos_bounds;
     save(
         &out.join("beyond"),
         &[
-            Chart {
-                title: "Integrator: paper (Euler) vs Heun, truth analytic".into(),
-                x_label: "discretisation time, s".into(),
-                y_label: "3-D position RMS at 60 s, m".into(),
-                series: vec![
-                    final_band(&pick, "analytic", c[0]),
+            Chart::new(
+                "Integrator: paper (Euler) vs Heun, truth analytic",
+                "discretisation time, s",
+                "3-D position RMS at 60 s, m",
+                vec![
+                    final_band(pick, "analytic", c[0]),
                     Series::line(
                         "paper integrator (95 % band shaded)",
                         pick(&|r| r.get("analytic").final_rms()),
                         c[0],
                     ),
-                    final_band(&pick, "analytic_heun", c[2]),
+                    final_band(pick, "analytic_heun", c[2]),
                     Series::line(
                         "Heun (trapezoidal)",
                         pick(&|r| r.get("analytic_heun").final_rms()),
@@ -196,17 +208,15 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
                     .dashed(),
                     Series::line("paper (MATLAB)", paper_rms, c[5]).markers(),
                 ],
-                log_x: true,
-                log_y: true,
-                band: None,
-                vbands: None,
-                legend: Legend::Middle,
-            },
-            Chart {
-                title: "Fig. 1 scenario: UKF vs EKF, and consistency".into(),
-                x_label: "time, s".into(),
-                y_label: "3-D position RMS, m  /  average NEES".into(),
-                series: vec![
+            )
+            .log_x()
+            .log_y()
+            .legend(Legend::Middle),
+            Chart::new(
+                "Fig. 1 scenario: UKF vs EKF, and consistency",
+                "time, s",
+                "3-D position RMS, m  /  average NEES",
+                vec![
                     Series::area(
                         "",
                         fig1.series(|r| r.rms_pos_ci95.0),
@@ -225,19 +235,17 @@ pub fn figures(out: &Path, runs: &Runs, paper: &PaperNumbers) -> Result<()> {
                         c[3],
                     ),
                 ],
-                log_x: false,
-                log_y: true,
-                band: Some((
-                    lo,
-                    hi,
-                    format!(
-                        "95 % NEES bounds, {} runs",
-                        fig1.mc.runs - fig1.mc.diverged.len() as u64
-                    ),
-                )),
-                vbands: None,
-                legend: Legend::Lower,
-            },
+            )
+            .log_y()
+            .band(
+                lo,
+                hi,
+                format!(
+                    "95 % NEES bounds, {} runs",
+                    fig1.mc.runs - fig1.mc.diverged.len() as u64
+                ),
+            )
+            .legend(Legend::Lower),
         ],
     )?;
     Ok(())
@@ -267,11 +275,11 @@ fn paper_fit(out: &Path, runs: &Runs, pick: &Pick<'_>, paper_rms: &[(f64, f64)])
     Ok(save(
         &out.join("paper-fit"),
         &[
-            Chart {
-                title: "Inferred reading (not the paper's settings): RMS vs time".into(),
-                x_label: "time, s".into(),
-                y_label: "3-D position RMS, m".into(),
-                series: [
+            Chart::new(
+                "Inferred reading (not the paper's settings): RMS vs time",
+                "time, s",
+                "3-D position RMS, m",
+                [
                     rms_with_band(
                         "Fig. 1 (16 states, ideal sensor)",
                         runs.get("paper-fit"),
@@ -291,17 +299,12 @@ fn paper_fit(out: &Path, runs: &Runs, pick: &Pick<'_>, paper_rms: &[(f64, f64)])
                 .into_iter()
                 .flatten()
                 .collect(),
-                log_x: false,
-                log_y: false,
-                band: None,
-                vbands: None,
-                legend: Legend::Upper,
-            },
-            Chart {
-                title: "Inferred reading: RMS at 60 s vs discretisation time".into(),
-                x_label: "discretisation time, s".into(),
-                y_label: "3-D position RMS at 60 s, m".into(),
-                series: vec![
+            ),
+            Chart::new(
+                "Inferred reading: RMS at 60 s vs discretisation time",
+                "discretisation time, s",
+                "3-D position RMS at 60 s, m",
+                vec![
                     final_band(pick, "paper_fit", c[0]),
                     Series::line(
                         "inferred reading, per step (95 % band shaded)",
@@ -317,12 +320,9 @@ fn paper_fit(out: &Path, runs: &Runs, pick: &Pick<'_>, paper_rms: &[(f64, f64)])
                     .dashed(),
                     Series::line("paper (MATLAB)", paper_rms.to_vec(), c[5]).markers(),
                 ],
-                log_x: true,
-                log_y: true,
-                band: None,
-                vbands: None,
-                legend: Legend::Upper,
-            },
+            )
+            .log_x()
+            .log_y(),
         ],
     )?)
 }

@@ -13,6 +13,27 @@ use super::plan::{Exp, Manifest, Runs};
 
 const TEMPLATE: &str = include_str!("../../templates/paper-report.md");
 
+/// The machine that ran the report, as the report states it: the CPU's
+/// model name (Linux `/proc/cpuinfo`), its logical CPUs and whether it has
+/// AVX-512 (the batch kernel's widest path); "an unknown CPU" elsewhere.
+pub(crate) fn machine() -> String {
+    let cpus = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |key: &str| {
+        info.lines()
+            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_owned())
+    };
+    let model = field("model name").unwrap_or_else(|| "an unknown CPU".to_owned());
+    let isa = match field("flags") {
+        Some(f) if f.split_whitespace().any(|x| x == "avx512f") => ", AVX-512",
+        Some(f) if f.split_whitespace().any(|x| x == "avx2") => ", AVX2, no AVX-512",
+        _ => "",
+    };
+    format!("{cpus} logical CPUs, {model}{isa}")
+}
+
 /// Fills `template`'s `{{name}}` slots from `values`.
 pub fn fill(template: &str, values: &BTreeMap<&str, String>) -> Result<String> {
     let mut out = String::with_capacity(template.len() * 2);
@@ -475,6 +496,7 @@ pub fn report(
         ),
     );
     v.insert("threads", threads.to_string());
+    v.insert("machine", machine());
     v.insert("total_wall_s", format!("{total:.1}"));
     v.insert("side_by_side_rows", side_by_side(m, runs, results, threads));
     v.insert("finals_rows", finals(runs));
