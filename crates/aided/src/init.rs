@@ -39,6 +39,33 @@ pub fn gyro_bias_at_rest(w: &Vector3<f64>, roll: f64, pitch: f64, lat: f64) -> V
     w - down_b * w_down
 }
 
+/// What [`gyro_bias_at_rest`] leaves in the gyro bias of a vehicle that
+/// stood at `roll`, `pitch` and heading `yaw` (rad): the horizontal part of
+/// the Earth rate in body axes (rad/s, `ω_ie cos φ` in magnitude). Once the
+/// heading of the standing period is known (from the GNSS course, say),
+/// subtracting it from the bias estimate leaves the gyro's own bias, as
+/// gyrocompassing would have.
+///
+/// ```
+/// use nalgebra::{UnitQuaternion, Vector3};
+/// use sins_earth::Site;
+/// // A level IMU heading east at 40° N: its mean rate is the Earth's rate.
+/// let (lat, yaw) = (40f64.to_radians(), 90f64.to_radians());
+/// let c = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+/// let w = c.inverse() * Site::new(lat, 0.0).earth_rate();
+/// let left = sins_aided::init::gyro_bias_at_rest(&w, 0.0, 0.0, lat);
+/// let h = sins_aided::init::horizontal_earth_rate(0.0, 0.0, yaw, lat);
+/// assert!((left - h).norm() < 1e-18);
+/// ```
+#[must_use]
+pub fn horizontal_earth_rate(roll: f64, pitch: f64, yaw: f64, lat: f64) -> Vector3<f64> {
+    let w_ie = Site::new(lat, 0.0).earth_rate();
+    let c = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+    // The Earth rate seen in the body, less the vertical part that
+    // gyro_bias_at_rest removes.
+    gyro_bias_at_rest(&(c.inverse() * w_ie), roll, pitch, lat)
+}
+
 /// Gyrocompassing: the heading (rad) of a vehicle at rest from the mean
 /// rate `w` (body axes, rad/s) with its roll and pitch known. The rate
 /// levelled into the heading-free frame `ω_l = R_y(pitch) R_x(roll) ω` sees

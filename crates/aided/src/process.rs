@@ -9,8 +9,22 @@
 //! δṙ = F_rr δr + δv
 //! δv̇ = F_vr δr + F_vv δv + [(C f)×] ψ + C D_a δb_a + C D_a diag(f) δs_a + C w_v
 //! ψ̇  = F_ψr δr + F_ψv δv − [(ω_ie + ω_en)×] ψ − C D_g δb_g − C D_g diag(ω) δs_g + C w_ψ
-//! δḃ = −δb / T + w_b        (Gauss–Markov, correlation time T; T = ∞: random walk)
+//! δḃ = w_b                  (E[w_b²] = 2σ²/T + K²: the Gauss–Markov's driving noise and the random walk)
 //! ```
+//!
+//! The bias error is a random constant (the turn-on bias, `bias_sigma` at
+//! the start) driven by the white noise of the in-run Gauss–Markov process
+//! (steady-state σ, correlation time `T`) and of the random walk `K`. It is
+//! not let decay at `−δb / T` as a Gauss–Markov *error* would: the
+//! propagation holds the bias estimate constant, so the turn-on error does
+//! not shrink between updates, and `Φ` is the derivative of that
+//! propagation — what the sigma-point filters propagate through `f` — so
+//! the EKF, the UKF and the square-root UKF run one model. (With the decay,
+//! an EKF forgot a turn-on accelerometer bias it had not yet separated from
+//! the tilt within `T`, and became overconfident: on the simulated drive of
+//! `sins-experiment`'s tests its outages ended at twice the UKF's error,
+//! and at the UKF's with this model.) For `t ≪ T` the two models agree;
+//! beyond, this one over-bounds the in-run part's variance.
 //!
 //! with `D = diag(1 ⊘ (1 + s))` the derivative of the compensation
 //! (KF-GINS takes it as `I`), `w_v`, `w_ψ` the velocity and angle random walks (the noise
@@ -54,11 +68,6 @@ impl TriadNoise {
             bias_sigma: t.bias_sigma(),
             scale_sigma: t.scale_factor_sigma(),
         }
-    }
-
-    /// `−1/T` of the bias dynamics (0 without a Gauss–Markov part).
-    fn decay(&self) -> f64 {
-        self.bias_markov.map_or(0.0, |(_, tau)| -1.0 / tau)
     }
 
     /// The bias's driving density² per axis: `2σ²/T + K²`.
@@ -189,16 +198,7 @@ impl InsProcess<'_> {
         put(idx::PSI, idx::V, &fpv);
         put(idx::PSI, idx::PSI, &-skew(&w_in));
         put(idx::PSI, idx::BG, &-(cbn * dg));
-        put(
-            idx::BG,
-            idx::BG,
-            &(Matrix3::identity() * self.noise.gyro.decay()),
-        );
-        put(
-            idx::BA,
-            idx::BA,
-            &(Matrix3::identity() * self.noise.accel.decay()),
-        );
+        // δḃ = w_b: no deterministic part (see the module docs).
         if D > idx::SA {
             put(idx::V, idx::SA, &(cbn * da * Matrix3::from_diagonal(&f)));
             put(idx::PSI, idx::SG, &-(cbn * dg * Matrix3::from_diagonal(&w)));

@@ -348,3 +348,67 @@ fn constraint_jacobians_match_finite_differences() {
         "ZARU",
     );
 }
+
+/// The EKF's `Φ` is the derivative of the propagation the sigma-point
+/// filters push their points through, so with no update the two carry the
+/// same covariance: here the bias blocks (whose dynamics are exactly
+/// linear) over a minute of predictions, and the whole matrix to the
+/// linearisation's order. A bias error that `Φ` let decay as a
+/// Gauss–Markov error while the propagation holds the estimate constant
+/// would fail this (the EKF's bias σ fell by a fifth over the minute
+/// against the UKF's).
+#[test]
+fn the_ekf_and_the_ukf_propagate_the_same_covariance() {
+    let dt = 0.01;
+    let mech = Mechanization::default();
+    let n = noise();
+    let x = state();
+    let raw = raw_increment(dt);
+    let p0 = initial_covariance::<15>(
+        &Vector3::repeat(0.5),
+        &Vector3::repeat(0.1),
+        &Vector3::repeat(0.01),
+        &n,
+    );
+    let mut ekf = Ekf::new(x, p0).unwrap();
+    let set = MerweScaled {
+        alpha: 1.0,
+        beta: 2.0,
+        kappa: 0.0,
+    }
+    .sigma_set::<15>()
+    .unwrap();
+    let mut ukf = Ukf::new(x, p0, set).unwrap();
+    fn step<F: Filter<InsState, 15>>(
+        f: &mut F,
+        mech: &Mechanization,
+        n: &ImuNoise,
+        raw: Increment,
+    ) {
+        let p = InsProcess {
+            mech,
+            noise: n,
+            raw,
+            prev: f.state().compensate(&raw),
+        };
+        f.predict(&p, raw.dt).unwrap();
+    }
+    for _ in 0..6000 {
+        step(&mut ekf, &mech, &n, raw);
+        step(&mut ukf, &mech, &n, raw);
+    }
+    let (pe, pu) = (ekf.covariance(), ukf.covariance());
+    for (name, b) in [("gyro bias", idx::BG), ("accel bias", idx::BA)] {
+        let (e, u) = (pe.fixed_view::<3, 3>(b, b), pu.fixed_view::<3, 3>(b, b));
+        let rel = (e - u).amax() / u.amax();
+        eprintln!(
+            "{name}: EKF σ {:.4e}, UKF σ {:.4e}, relative difference {rel:.1e}",
+            e[(0, 0)].sqrt(),
+            u[(0, 0)].sqrt()
+        );
+        assert!(rel < 1e-9, "{name}: EKF {e} UKF {u}");
+    }
+    let rel = (pe - pu).amax() / pu.amax();
+    eprintln!("whole covariance: relative difference {rel:.1e}");
+    assert!(rel < 1e-3, "EKF {pe}\nUKF {pu}");
+}

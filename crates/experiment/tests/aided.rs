@@ -137,10 +137,73 @@ fn a_simulated_drive_closes_the_loop_consistently() {
     let u = run(&dir.0, &aided_text("ukf", "")).unwrap();
     let q = run(&dir.0, &aided_text("srukf", "")).unwrap();
     let (a, b) = (
-        u.summary.scores.unwrap().end_h_mean_m,
+        u.summary.scores.as_ref().unwrap().end_h_mean_m,
         q.summary.scores.unwrap().end_h_mean_m,
     );
     assert!((a - b).abs() < 1e-6 * a, "{a} vs {b}");
+    // The EKF and the UKF run one model (the EKF's Φ is the derivative of
+    // the propagation): on a drive this gentle they end the outages alike.
+    // (When the EKF let its bias errors decay as Gauss–Markov errors, it
+    // forgot the 16 mg turn-on accelerometer bias before the first turn
+    // told it from the tilt, and ended at 1.2 m median against 0.5 m.)
+    let e = run(&dir.0, &aided_text("ekf", "")).unwrap();
+    let (me, mu) = (
+        e.summary.scores.unwrap().end_h_median_m,
+        u.summary.scores.unwrap().end_h_median_m,
+    );
+    assert!((me - mu).abs() < 0.1 * mu, "EKF {me} m, UKF {mu} m");
+}
+
+#[test]
+fn the_course_heading_takes_the_earth_rate_out_of_the_gyro_biases() {
+    // A MEMS-grade start: the standing period's mean rate holds the Earth's
+    // horizontal rate (ω_ie cos φ ≈ 11.5 °/h at 40° N), which the levelling
+    // cannot tell from a gyro bias without the heading. Once the course sets
+    // the heading, the runner removes it, and the gyro bias is the gyro's
+    // own to the averaging noise (0.3 °/√h over 20 s: 4 °/h, 1σ). This
+    // drive heads 6° west of north, so the x gyro held almost all of it:
+    // 10.7 °/h off before the correction, 0.6 °/h after (fixed seed); the
+    // bound is 1.5σ of the noise, which an uncorrected estimate (11.4 °/h
+    // expected) passes about one time in twenty-five.
+    let dir = temp("earth-rate");
+    simulate_into(&dir.0);
+    let r = run(&dir.0, &aided_text("ekf", "")).unwrap();
+    assert_eq!(r.summary.start.heading, "course");
+    let yaw_t = r.summary.start.yaw_t_s.unwrap();
+    let truth = std::fs::read_to_string(dir.0.join("truth.csv")).unwrap();
+    let th: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
+    let tc = |n: &str| th.iter().position(|h| *h == n).unwrap();
+    let sh: Vec<&str> = r.states.lines().next().unwrap().split(',').collect();
+    let sc = |n: &str| sh.iter().position(|h| *h == n).unwrap();
+    // The first states row after the heading was set, and the truth then.
+    let row: Vec<f64> = r
+        .states
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect::<Vec<f64>>()
+        })
+        .find(|v| v[sc("t")] > yaw_t + 0.5)
+        .unwrap();
+    let t_gps = row[sc("t_gps_s")];
+    let tr: Vec<f64> = truth
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap())
+                .collect::<Vec<f64>>()
+        })
+        .find(|v| (v[tc("t_gps_s")] - t_gps).abs() < 1e-6)
+        .unwrap();
+    let err_dph = (row[sc("bgx_dps")] - tr[tc("bwx")].to_degrees()) * 3600.0;
+    eprintln!(
+        "x gyro bias − truth at {:.2} s: {err_dph:+.2} °/h",
+        row[sc("t")]
+    );
+    assert!(err_dph.abs() < 6.0, "{err_dph} °/h");
 }
 
 #[test]
@@ -668,12 +731,16 @@ fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
     );
     assert!(c.odometer_used > 1000 && c.odometer_rejected < 10, "{c:?}");
     assert_eq!(without.summary.counts.odometer_used, 0);
-    // The along-track error of the outages shrinks; the second outage
-    // (accelerating, then pitching up) ends worse than without and less
-    // consistent (an open question, in the project's notes): hence the
-    // median, and a looser consistency bound than the other tests'.
-    assert!(b.end_h_median_m < 0.7 * a.end_h_median_m);
-    assert!(b.inside_3sigma > 0.8, "{}", b.inside_3sigma);
+    // The along-track error of the outages shrinks, every outage ends
+    // better, and the filter stays consistent. (Before the EKF's bias
+    // errors stopped decaying as Gauss–Markov errors and the course heading
+    // took the Earth rate out of the gyro biases, the second outage ended
+    // worse with the odometer, 1.46 against 1.23 m, 45 % of its epochs
+    // inside 3σ: the cross-track error of a filter that had forgotten its
+    // turn-on accelerometer bias, which no odometer sees.)
+    assert!(b.end_h_median_m < 0.5 * a.end_h_median_m);
+    assert!(b.end_h_max_m < a.end_h_max_m);
+    assert!(b.inside_3sigma > 0.95, "{}", b.inside_3sigma);
     // On without the column: a warning, no update.
     let plain = temp("odo-none");
     simulate_into(&plain.0);

@@ -116,6 +116,9 @@ where
         r.fine_until = fine_until;
     }
     r.yaw_known = matches!(method, Method::Truth(_)) || heading.is_some_and(|h| h.compass);
+    if matches!(method, Method::Align { .. }) && !r.yaw_known {
+        r.standing = Some((found.roll, found.pitch, inp.epochs[start_idx].rec.pos.lat));
+    }
     r.next = start_idx + 1;
     r.epoch(start_idx, true)?;
     r.interval(first_inc, first_t, first_odo)?;

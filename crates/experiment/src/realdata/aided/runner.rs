@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix2, Vector3};
 use sins_aided::constraints::{NonHolonomic, Odometer, ZeroRate, ZeroVelocity};
-use sins_aided::init::reset_heading;
+use sins_aided::init::{horizontal_earth_rate, reset_heading};
 use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState, Navigator};
 use sins_logs::csv::CsvText;
 use sins_logs::gnss::Quality;
@@ -50,6 +50,10 @@ pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) gate2: f64,
     pub(super) yaw: YawInfo,
     pub(super) yaw_known: bool,
+    /// A static alignment without gyrocompassing: the roll, pitch and
+    /// latitude of the standing period (rad), whose horizontal Earth rate
+    /// the gyro biases hold until the heading is set.
+    pub(super) standing: Option<(f64, f64, f64)>,
     pub(super) withheld: u64,
     pub(super) rejected_since: Option<f64>,
     pub(super) recoveries: u64,
@@ -118,6 +122,7 @@ where
             gate2: gate(2.0),
             yaw: None,
             yaw_known: false,
+            standing: None,
             withheld: 0,
             rejected_since: None,
             recoveries: 0,
@@ -184,8 +189,13 @@ where
             return Ok(());
         }
         let sigma = (e.speed_sigma / e.speed).hypot(s.course_sigma);
-        let (x, p, _) =
+        let (mut x, p, turn) =
             reset_heading::<D>(self.nav.state(), &self.nav.covariance(), e.course, sigma);
+        if let Some((roll, pitch, lat)) = self.standing.take() {
+            // The standing period's heading was taken as 0: it was `turn`.
+            // Its horizontal Earth rate, left in the gyro biases, is known now.
+            x.bg -= horizontal_earth_rate(roll, pitch, turn, lat);
+        }
         self.nav.reset(x, p).map_err(|er| fail(&er, e.t))?;
         self.yaw_known = true;
         self.yaw = Some((e.t, e.course, sigma, e.speed));
