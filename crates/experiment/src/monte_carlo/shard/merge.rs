@@ -126,6 +126,80 @@ pub fn merge_observed(
     let Some(first) = dirs.first() else {
         return Err(shard_err(Path::new("."), "no shard directories given"));
     };
+    let (inputs, first_toml, by_index) = read_shards(dirs)?;
+    let h0 = inputs[0].header.clone();
+    let n = h0.shards;
+    let missing: Vec<String> = by_index
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.is_none())
+        .map(|(k, _)| format!("{k}/{n}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(shard_err(
+            first,
+            format!(
+                "shard(s) {} of this run are missing (give all {n} directories)",
+                missing.join(", ")
+            ),
+        ));
+    }
+    let order: Vec<&Input> = by_index
+        .iter()
+        .map(|s| &inputs[s.expect("every shard present")])
+        .collect();
+    let mut cursors: Vec<Cursor> = order
+        .iter()
+        .map(|inp| Cursor {
+            path: inp.dir.join("groups.bin"),
+            offset: 0,
+            end: inp.checkpoint.bytes,
+        })
+        .collect();
+    let nrows = usize::try_from(h0.rows).unwrap_or(usize::MAX);
+    let origin = order[0].dir.join("scenario.toml");
+    let scenario_toml = if std::ptr::eq(order[0], &inputs[0]) {
+        first_toml
+    } else {
+        read_text(&origin)?
+    };
+    let mut sc = Scenario::from_text(&scenario_toml, &origin).map_err(|e| {
+        shard_err(
+            &origin,
+            format!("the shards' scenario no longer loads: {e}"),
+        )
+    })?;
+    if rows(&sc) != nrows || sc.name() != h0.scenario {
+        return Err(shard_err(
+            &origin,
+            "its scenario.toml does not give the rows its shard.json says",
+        ));
+    }
+    sc.set_warnings(h0.warnings.clone());
+    let total = sum_groups(&mut cursors, &h0, nrows, observer)?;
+    let timing = merged_timing(&order);
+    let set = Settings {
+        runs: h0.runs,
+        seed: h0.seed,
+        threads: timing.threads,
+    };
+    let mc = finish(&sc, set, total, timing)?;
+    Ok(Merged {
+        scenario: sc,
+        scenario_toml,
+        mc,
+        shards: n,
+    })
+}
+
+/// The shards read: the inputs in the order given, the first one's
+/// `scenario.toml`, and for each shard index the input that holds it.
+type Shards = (Vec<Input>, String, Vec<Option<usize>>);
+
+/// Reads every shard directory (`dirs` not empty) and checks that they are
+/// the finished shards of one run, each once.
+fn read_shards(dirs: &[PathBuf]) -> Result<Shards, RunError> {
+    let first = &dirs[0];
     let mut inputs: Vec<Input> = Vec::with_capacity(dirs.len());
     let mut first_toml = String::new();
     let mut by_index: Vec<Option<usize>> = Vec::new();
@@ -185,55 +259,18 @@ pub fn merge_observed(
         }
         inputs.push(inp);
     }
-    let h0 = inputs[0].header.clone();
+    Ok((inputs, first_toml, by_index))
+}
+
+/// The run's sums: group `g` from shard `g mod n`'s `groups.bin`, in group
+/// order, each shown to `observer`; every file must end at its last group.
+fn sum_groups(
+    cursors: &mut [Cursor],
+    h0: &Header,
+    nrows: usize,
+    observer: &dyn crate::monte_carlo::Observer,
+) -> Result<GroupSums, RunError> {
     let n = h0.shards;
-    let missing: Vec<String> = by_index
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.is_none())
-        .map(|(k, _)| format!("{k}/{n}"))
-        .collect();
-    if !missing.is_empty() {
-        return Err(shard_err(
-            first,
-            format!(
-                "shard(s) {} of this run are missing (give all {n} directories)",
-                missing.join(", ")
-            ),
-        ));
-    }
-    let order: Vec<&Input> = by_index
-        .iter()
-        .map(|s| &inputs[s.expect("every shard present")])
-        .collect();
-    let mut cursors: Vec<Cursor> = order
-        .iter()
-        .map(|inp| Cursor {
-            path: inp.dir.join("groups.bin"),
-            offset: 0,
-            end: inp.checkpoint.bytes,
-        })
-        .collect();
-    let nrows = usize::try_from(h0.rows).unwrap_or(usize::MAX);
-    let origin = order[0].dir.join("scenario.toml");
-    let scenario_toml = if std::ptr::eq(order[0], &inputs[0]) {
-        first_toml
-    } else {
-        read_text(&origin)?
-    };
-    let mut sc = Scenario::from_text(&scenario_toml, &origin).map_err(|e| {
-        shard_err(
-            &origin,
-            format!("the shards' scenario no longer loads: {e}"),
-        )
-    })?;
-    if rows(&sc) != nrows || sc.name() != h0.scenario {
-        return Err(shard_err(
-            &origin,
-            "its scenario.toml does not give the rows its shard.json says",
-        ));
-    }
-    sc.set_warnings(h0.warnings.clone());
     let mut total = GroupSums::zero(nrows);
     for g in 0..h0.groups {
         let size = group_range(g, h0.runs).count() as u64;
@@ -241,7 +278,7 @@ pub fn merge_observed(
         sums.show_finals(g, h0.runs, observer);
         total.absorb(sums);
     }
-    for c in &cursors {
+    for c in cursors.iter() {
         if c.offset != c.end {
             return Err(shard_err(
                 &c.path,
@@ -252,13 +289,19 @@ pub fn merge_observed(
             ));
         }
     }
+    Ok(total)
+}
+
+/// The merged run's timing: the shards' filter time summed, the most
+/// threads any used, their implementations in order of first use.
+fn merged_timing(order: &[&Input]) -> Timing {
     let mut implementations: Vec<&str> = Vec::new();
-    for inp in &order {
+    for inp in order {
         if !implementations.contains(&inp.checkpoint.implementation.as_str()) {
             implementations.push(&inp.checkpoint.implementation);
         }
     }
-    let timing = Timing {
+    Timing {
         wall_s: order.iter().map(|i| i.checkpoint.filter_wall_s).sum(),
         threads: order
             .iter()
@@ -266,17 +309,5 @@ pub fn merge_observed(
             .max()
             .unwrap_or(1),
         implementation: implementations.join("+"),
-    };
-    let set = Settings {
-        runs: h0.runs,
-        seed: h0.seed,
-        threads: timing.threads,
-    };
-    let mc = finish(&sc, set, total, timing)?;
-    Ok(Merged {
-        scenario: sc,
-        scenario_toml,
-        mc,
-        shards: n,
-    })
+    }
 }
