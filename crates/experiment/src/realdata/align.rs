@@ -152,33 +152,7 @@ pub fn align_records(
     if from >= to {
         return Err(format!("--from {from} s is not before --to {to} s"));
     }
-    // Per-sample rates (body axes) with their intervals.
-    let mut samples: Vec<Sample> = Vec::new();
-    for (k, r) in records.iter().enumerate() {
-        if r.t < from || r.t > to {
-            continue;
-        }
-        let (f, w, dt) = match kind {
-            ImuKind::Rates => {
-                let dt = match (records.get(k + 1), k.checked_sub(1).map(|j| records[j])) {
-                    (Some(n), _) => n.t - r.t,
-                    (None, Some(p)) => r.t - p.t,
-                    (None, None) => continue,
-                };
-                (r.accel, r.gyro, dt)
-            }
-            ImuKind::Increments => {
-                let Some(p) = k.checked_sub(1).map(|j| records[j]) else {
-                    continue;
-                };
-                let dt = r.t - p.t;
-                (r.accel / dt, r.gyro / dt, dt)
-            }
-        };
-        if dt > 0.0 {
-            samples.push((dt, req.mount * f, req.mount * w));
-        }
-    }
+    let samples = window_samples(records, kind, req, (from, to));
     let t_first = records.iter().map(|r| r.t).find(|t| *t >= from);
     let t_last = records.iter().rev().map(|r| r.t).find(|t| *t <= to);
     let (Some(t0), Some(t1)) = (t_first, t_last) else {
@@ -231,22 +205,8 @@ pub fn align_records(
     let rate_sigma = bg.hypot(horiz(ng) / t.sqrt());
     let yaw = gyrocompass(&w_mean, roll, pitch);
     let yaw_sigma = gyrocompass_sigma(rate_sigma, level_sigma, req.lat);
-    let mut warnings = Vec::new();
     let accel_spread = sf.norm();
-    if accel_spread > 0.5 {
-        warnings.push(format!(
-            "the specific force spreads by {accel_spread:.2} m/s² over the window: it does not look \
-             static (a standing vehicle with its engine on: 0.1–0.2 m/s²); pick a static window \
-             with --from/--to"
-        ));
-    }
-    if ((f_mean.norm() - g) / g).abs() > 0.05 {
-        warnings.push(format!(
-            "the mean specific force is {:.3} m/s² where gravity is {g:.3} m/s²: check the \
-             accelerometer units, or whether the window is static",
-            f_mean.norm()
-        ));
-    }
+    let warnings = static_warnings(accel_spread, &f_mean, g);
     let refused = (yaw_sigma > req.max_yaw_sigma).then(|| {
         format!(
             "gyrocompassing needs the gyro to see the Earth's horizontal rate ({:.4} °/s here); \
@@ -292,6 +252,67 @@ pub fn align_records(
         max_yaw_sigma_deg: req.max_yaw_sigma.to_degrees(),
         warnings,
     })
+}
+
+/// The samples of `records` inside `[from, to]` as rates in the vehicle's
+/// axes (`req.mount` applied) with their intervals: a rate sample's
+/// interval reaches the next stamp (the last one's, back to the previous),
+/// an increment's the interval ending at its stamp.
+fn window_samples(
+    records: &[ImuRecord],
+    kind: ImuKind,
+    req: &AlignRequest<'_>,
+    (from, to): (f64, f64),
+) -> Vec<Sample> {
+    let mut samples: Vec<Sample> = Vec::new();
+    for (k, r) in records.iter().enumerate() {
+        if r.t < from || r.t > to {
+            continue;
+        }
+        let (f, w, dt) = match kind {
+            ImuKind::Rates => {
+                let dt = match (records.get(k + 1), k.checked_sub(1).map(|j| records[j])) {
+                    (Some(n), _) => n.t - r.t,
+                    (None, Some(p)) => r.t - p.t,
+                    (None, None) => continue,
+                };
+                (r.accel, r.gyro, dt)
+            }
+            ImuKind::Increments => {
+                let Some(p) = k.checked_sub(1).map(|j| records[j]) else {
+                    continue;
+                };
+                let dt = r.t - p.t;
+                (r.accel / dt, r.gyro / dt, dt)
+            }
+        };
+        if dt > 0.0 {
+            samples.push((dt, req.mount * f, req.mount * w));
+        }
+    }
+    samples
+}
+
+/// What looks wrong with a window that should be static: a specific force
+/// that spreads (`accel_spread`, m/s²) or whose mean `f_mean` is not
+/// gravity `g`.
+fn static_warnings(accel_spread: f64, f_mean: &Vector3<f64>, g: f64) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if accel_spread > 0.5 {
+        warnings.push(format!(
+            "the specific force spreads by {accel_spread:.2} m/s² over the window: it does not look \
+             static (a standing vehicle with its engine on: 0.1–0.2 m/s²); pick a static window \
+             with --from/--to"
+        ));
+    }
+    if ((f_mean.norm() - g) / g).abs() > 0.05 {
+        warnings.push(format!(
+            "the mean specific force is {:.3} m/s² where gravity is {g:.3} m/s²: check the \
+             accelerometer units, or whether the window is static",
+            f_mean.norm()
+        ));
+    }
+    warnings
 }
 
 /// A sensor preset's model by name (`sins_imu::presets`), with every error
