@@ -43,8 +43,9 @@ pub fn gyro_bias_at_rest(w: &Vector3<f64>, roll: f64, pitch: f64, lat: f64) -> V
 /// stood at `roll`, `pitch` and heading `yaw` (rad): the horizontal part of
 /// the Earth rate in body axes (rad/s, `ω_ie cos φ` in magnitude). Once the
 /// heading of the standing period is known (from the GNSS course, say),
-/// subtracting it from the bias estimate leaves the gyro's own bias, as
-/// gyrocompassing would have.
+/// subtracting it from that estimate leaves the gyro's own bias, as
+/// gyrocompassing would have. (A filter that starts at heading 0 with the
+/// whole Earth rate of heading 0 taken out instead holds `h(ψ) − h(0)`.)
 ///
 /// ```
 /// use nalgebra::{UnitQuaternion, Vector3};

@@ -408,7 +408,16 @@ fn the_ekf_and_the_ukf_propagate_the_same_covariance() {
         );
         assert!(rel < 1e-9, "{name}: EKF {e} UKF {u}");
     }
-    let rel = (pe - pu).amax() / pu.amax();
-    eprintln!("whole covariance: relative difference {rel:.1e}");
-    assert!(rel < 1e-3, "EKF {pe}\nUKF {pu}");
+    // The navigation blocks agree to the linearisation's order, each
+    // against its own size (the position variance dwarfs the others).
+    for (name, b) in [
+        ("position", idx::R),
+        ("velocity", idx::V),
+        ("attitude", idx::PSI),
+    ] {
+        let (e, u) = (pe.fixed_view::<3, 3>(b, b), pu.fixed_view::<3, 3>(b, b));
+        let rel = (e - u).amax() / u.amax();
+        eprintln!("{name}: relative difference {rel:.1e}");
+        assert!(rel < 1e-3, "{name}: EKF {e} UKF {u}");
+    }
 }

@@ -156,54 +156,63 @@ fn a_simulated_drive_closes_the_loop_consistently() {
 
 #[test]
 fn the_course_heading_takes_the_earth_rate_out_of_the_gyro_biases() {
-    // A MEMS-grade start: the standing period's mean rate holds the Earth's
-    // horizontal rate (ω_ie cos φ ≈ 11.5 °/h at 40° N), which the levelling
-    // cannot tell from a gyro bias without the heading. Once the course sets
-    // the heading, the runner removes it, and the gyro bias is the gyro's
-    // own to the averaging noise (0.3 °/√h over 20 s: 4 °/h, 1σ). This
-    // drive heads 6° west of north, so the x gyro held almost all of it:
-    // 10.7 °/h off before the correction, 0.6 °/h after (fixed seed); the
-    // bound is 1.5σ of the noise, which an uncorrected estimate (11.4 °/h
-    // expected) passes about one time in twenty-five.
+    // A start without gyrocompassing: the standing period's mean rate holds
+    // the Earth's horizontal rate (ω_ie cos φ ≈ 11.5 °/h at 40° N), which
+    // levelling cannot tell from a gyro bias without the heading. Once the
+    // course sets the heading, the runner removes it, and the gyro biases
+    // are the gyros' own to the averaging noise. The gyros here are quieter
+    // than the ADIS16488 (0.03 °/√h, no in-run drift: 0.4 °/h over 20 s)
+    // but keep its 0.2 °/s turn-on bias, so gyrocompassing stays refused
+    // and the Earth rate (5.7 °/h on x, −9.9 °/h on y heading 60°) stands
+    // far out of the noise; both axes are checked, so a wrong sign of the
+    // heading (y flips) fails too. With a fine alignment, zero-velocity
+    // updates run while the heading is unknown; they must not read the
+    // Earth rate's misplaced part as a tilt and push it into the biases.
     let dir = temp("earth-rate");
-    simulate_into(&dir.0);
-    let r = run(&dir.0, &aided_text("ekf", "")).unwrap();
-    assert_eq!(r.summary.start.heading, "course");
-    let yaw_t = r.summary.start.yaw_t_s.unwrap();
-    let truth = std::fs::read_to_string(dir.0.join("truth.csv")).unwrap();
-    let th: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
-    let tc = |n: &str| th.iter().position(|h| *h == n).unwrap();
-    let sh: Vec<&str> = r.states.lines().next().unwrap().split(',').collect();
-    let sc = |n: &str| sh.iter().position(|h| *h == n).unwrap();
-    // The first states row after the heading was set, and the truth then.
-    let row: Vec<f64> = r
-        .states
-        .lines()
-        .skip(1)
-        .map(|l| {
+    let base = SIM.replace("yaw_deg = -6.0", "yaw_deg = 60.0").replace(
+        "errors = \"all\"",
+        "errors = \"all\"\ngyro = { noise_density_deg_rth = 0.03, bias_instability_deg_h = 0.001 }",
+    );
+    assert_ne!(base, SIM);
+    simulate_from(&dir.0, &base);
+    for extra in ["", "[aided]\nfine_align_s = 10.0\n"] {
+        let r = run(&dir.0, &aided_text_from(&base, "ekf", extra)).unwrap();
+        assert_eq!(r.summary.start.heading, "course", "{extra}");
+        let yaw_t = r.summary.start.yaw_t_s.unwrap();
+        let truth = std::fs::read_to_string(dir.0.join("truth.csv")).unwrap();
+        let th: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
+        let tc = |n: &str| th.iter().position(|h| *h == n).unwrap();
+        let sh: Vec<&str> = r.states.lines().next().unwrap().split(',').collect();
+        let sc = |n: &str| sh.iter().position(|h| *h == n).unwrap();
+        let parse = |l: &str| -> Vec<f64> {
             l.split(',')
                 .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect::<Vec<f64>>()
-        })
-        .find(|v| v[sc("t")] > yaw_t + 0.5)
-        .unwrap();
-    let t_gps = row[sc("t_gps_s")];
-    let tr: Vec<f64> = truth
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap())
-                .collect::<Vec<f64>>()
-        })
-        .find(|v| (v[tc("t_gps_s")] - t_gps).abs() < 1e-6)
-        .unwrap();
-    let err_dph = (row[sc("bgx_dps")] - tr[tc("bwx")].to_degrees()) * 3600.0;
-    eprintln!(
-        "x gyro bias − truth at {:.2} s: {err_dph:+.2} °/h",
-        row[sc("t")]
-    );
-    assert!(err_dph.abs() < 6.0, "{err_dph} °/h");
+                .collect()
+        };
+        // The first states row after the heading was set, and the truth then.
+        let row = r
+            .states
+            .lines()
+            .skip(1)
+            .map(parse)
+            .find(|v| v[sc("t")] > yaw_t + 0.5)
+            .unwrap();
+        let tr = truth
+            .lines()
+            .skip(1)
+            .map(parse)
+            .find(|v| (v[tc("t_gps_s")] - row[sc("t_gps_s")]).abs() < 1e-6)
+            .unwrap();
+        for (est, truth) in [("bgx_dps", "bwx"), ("bgy_dps", "bwy")] {
+            let err_dph = (row[sc(est)] - tr[tc(truth)].to_degrees()) * 3600.0;
+            eprintln!(
+                "{} start: {est} − truth at {:.2} s: {err_dph:+.2} °/h",
+                if extra.is_empty() { "coarse" } else { "fine" },
+                row[sc("t")]
+            );
+            assert!(err_dph.abs() < 2.5, "{extra} {est}: {err_dph} °/h");
+        }
+    }
 }
 
 #[test]
@@ -731,7 +740,7 @@ fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
     );
     assert!(c.odometer_used > 1000 && c.odometer_rejected < 10, "{c:?}");
     assert_eq!(without.summary.counts.odometer_used, 0);
-    // The along-track error of the outages shrinks, every outage ends
+    // The along-track error of the outages shrinks, the worst outage ends
     // better, and the filter stays consistent. (Before the EKF's bias
     // errors stopped decaying as Gauss–Markov errors and the course heading
     // took the Earth rate out of the gyro biases, the second outage ended

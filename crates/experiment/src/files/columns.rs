@@ -1,5 +1,7 @@
-//! The columns of every CSV the project writes — name, unit, meaning —
-//! and the `NAME.columns.json` sidecar made from them.
+//! The columns of paper mode's logs ([`LOG_COLUMNS`]) and of Earth mode's
+//! files ([`EARTH_COLUMNS`]) — name, unit, meaning — and the
+//! `NAME.columns.json` sidecar made from a column table. (`rms.csv`'s and
+//! `finals.csv`'s tables are beside their writers in `output.rs`.)
 
 use serde_json::json;
 

@@ -21,10 +21,14 @@
 //!    biases and the vertical accelerometer bias
 //!    ([`sins_aided::init::static_alignment`]). The filter starts at the
 //!    period's last epoch, at the GNSS position, with the heading unknown
-//!    (σ = [`UNKNOWN_YAW_SIGMA`]). At the first visible epoch faster than
-//!    `aided.yaw_speed_mps` the heading is set from the GNSS course
-//!    ([`sins_aided::init::reset_heading`]), with σ from the velocity's σ
-//!    over the speed and `aided.course_sigma_deg`. With `"truth"` the
+//!    (σ = [`UNKNOWN_YAW_SIGMA`]) taken as 0, and the gyro biases the mean
+//!    rate less the whole Earth rate of that heading. At the first visible
+//!    epoch faster than `aided.yaw_speed_mps` the heading is set from the
+//!    GNSS course ([`sins_aided::init::reset_heading`]), with σ from the
+//!    velocity's σ over the speed and `aided.course_sigma_deg`, and the
+//!    gyro biases lose the horizontal Earth rate of the standing period's
+//!    heading now known, less that of heading 0
+//!    ([`sins_aided::init::horizontal_earth_rate`]). With `"truth"` the
 //!    filter starts from the truth at the first epoch it covers.
 //! 2. **Filter**: each IMU interval is one prediction (split at every GNSS
 //!    epoch inside it, the increments divided in proportion, so updates

@@ -16,7 +16,7 @@ use super::report::{
     AidedRun, AidedSummary, CountSummary, EpochError, EpochResult, NisSummary, StartSummary,
     StillSummary, score,
 };
-use super::runner::{Runner, YawInfo};
+use super::runner::{Runner, Standing, YawInfo};
 use super::smooth::{Smoothing, smooth_outputs};
 use super::start::{self, Heading, Method, Sampler};
 use crate::realdata::LogRunError;
@@ -117,7 +117,12 @@ where
     }
     r.yaw_known = matches!(method, Method::Truth(_)) || heading.is_some_and(|h| h.compass);
     if matches!(method, Method::Align { .. }) && !r.yaw_known {
-        r.standing = Some((found.roll, found.pitch, inp.epochs[start_idx].rec.pos.lat));
+        r.standing = Some(Standing {
+            roll: found.roll,
+            pitch: found.pitch,
+            lat: inp.epochs[start_idx].rec.pos.lat,
+            turned: 0.0,
+        });
     }
     r.next = start_idx + 1;
     r.epoch(start_idx, true)?;

@@ -36,6 +36,19 @@ pub(super) struct Marks {
     pub(super) results: Vec<usize>,
 }
 
+/// The standing period of a static alignment without gyrocompassing, whose
+/// horizontal Earth rate the gyro biases hold (less that of heading 0)
+/// until the course gives its heading.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Standing {
+    /// Its roll and pitch (vehicle axes) and latitude, rad.
+    pub(super) roll: f64,
+    pub(super) pitch: f64,
+    pub(super) lat: f64,
+    /// The vehicle's yaw since then: the sum of the body z increments, rad.
+    pub(super) turned: f64,
+}
+
 /// The filter and everything it accumulates while the logs stream by.
 pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) earth: &'a EarthSettings,
@@ -50,10 +63,8 @@ pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) gate2: f64,
     pub(super) yaw: YawInfo,
     pub(super) yaw_known: bool,
-    /// A static alignment without gyrocompassing: the roll, pitch and
-    /// latitude of the standing period (rad), whose horizontal Earth rate
-    /// the gyro biases hold until the heading is set.
-    pub(super) standing: Option<(f64, f64, f64)>,
+    /// A static alignment without gyrocompassing, until the heading is set.
+    pub(super) standing: Option<Standing>,
     pub(super) withheld: u64,
     pub(super) rejected_since: Option<f64>,
     pub(super) recoveries: u64,
@@ -189,12 +200,18 @@ where
             return Ok(());
         }
         let sigma = (e.speed_sigma / e.speed).hypot(s.course_sigma);
-        let (mut x, p, turn) =
+        let (mut x, p, _) =
             reset_heading::<D>(self.nav.state(), &self.nav.covariance(), e.course, sigma);
-        if let Some((roll, pitch, lat)) = self.standing.take() {
-            // The standing period's heading was taken as 0: it was `turn`.
-            // Its horizontal Earth rate, left in the gyro biases, is known now.
-            x.bg -= horizontal_earth_rate(roll, pitch, turn, lat);
+        if let Some(s) = self.standing.take() {
+            // The standing period's heading, taken as 0: the course less the
+            // vehicle's yaw since (not `turn`: the GNSS updates of the first
+            // metres may have turned the estimate already). The gyro biases
+            // started with the Earth rate of heading 0 taken out where that
+            // of heading ψ was in the mean rate: the difference of their
+            // horizontal parts is bias no longer.
+            let psi = e.course - s.turned;
+            let h = |yaw: f64| horizontal_earth_rate(s.roll, s.pitch, yaw, s.lat);
+            x.bg -= h(psi) - h(0.0);
         }
         self.nav.reset(x, p).map_err(|er| fail(&er, e.t))?;
         self.yaw_known = true;
@@ -291,6 +308,9 @@ where
         odo: Option<f64>,
     ) -> Result<(), LogRunError> {
         self.samples += 1;
+        if let Some(s) = self.standing.as_mut() {
+            s.turned += inc.dtheta.z;
+        }
         let whole = inc;
         let mut t_now = t_k - inc.dt;
         while self.next < self.epochs.len() && self.epochs[self.next].t <= t_k {

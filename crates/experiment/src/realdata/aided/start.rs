@@ -284,9 +284,17 @@ pub(super) fn align<const D: usize>(
         roll: a.roll,
     }
     .to_quaternion();
+    // The whole Earth rate at the start's attitude comes out of the mean
+    // rate. With a gyrocompass heading the rest is the gyros' bias. Without,
+    // the heading is taken as 0, as the mechanization takes it, so that a
+    // standing filter sees no rate and no update while the heading is
+    // unknown (ZUPT, ZARU, a fine alignment) reads the Earth rate's
+    // misplaced horizontal part as a tilt or a bias; the estimate then holds
+    // h(ψ) − h(0) of that part (`horizontal_earth_rate`) besides the bias,
+    // and the runner removes it once the course gives the heading ψ.
+    let bg0 = w - att.inverse() * Site::new(pos.lat, pos.h).earth_rate();
     if compass {
-        // The whole Earth rate is known now: the rest of the mean rate is bias.
-        a.gyro_bias = w - att.inverse() * Site::new(pos.lat, pos.h).earth_rate();
+        a.gyro_bias = bg0;
     }
     let heading = Heading {
         compass,
@@ -326,7 +334,7 @@ pub(super) fn align<const D: usize>(
         vel: e.rec.vel.map_or(Vector3::zeros(), |(v, _)| v),
         att,
     });
-    x.bg = a.gyro_bias;
+    x.bg = bg0;
     x.ba = a.accel_bias;
     Ok((x, aligned_covariance::<D>(&att, g, &sigma), a, heading))
 }

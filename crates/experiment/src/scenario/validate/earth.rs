@@ -1,5 +1,5 @@
-//! Earth mode: `[earth]`, its corrections, the GNSS lever arm and
-//! `[gnss]`.
+//! Earth mode: `[earth]`, the truth's `[motion]` and its segments, the
+//! IMU's mount and corrections, the GNSS lever arm and `[gnss]`.
 
 use nalgebra::Vector3;
 use sins_attitude::EulerAngles;
