@@ -18,6 +18,7 @@ mod logs;
 mod montecarlo;
 mod plot;
 mod sensors;
+mod sweep;
 
 use args::{Cli, Command, SweepCommand};
 use common::{done, install_signal_handlers, overrides};
@@ -132,7 +133,7 @@ fn main() -> ExitCode {
             fail_inconsistent,
         } => montecarlo::merge_cmd(&dirs, &out, fail_inconsistent),
         Command::Sweep { command } => match command {
-            SweepCommand::Plan { sweep } => montecarlo::sweep_plan(&sweep),
+            SweepCommand::Plan { sweep } => sweep::sweep_plan(&sweep),
             SweepCommand::Run {
                 sweep,
                 task,
@@ -140,8 +141,8 @@ fn main() -> ExitCode {
                 threads,
                 quiet,
                 isa,
-            } => montecarlo::sweep_run(&sweep, task, &out, threads, quiet, isa),
-            SweepCommand::Collect { sweep, out } => montecarlo::sweep_collect(&sweep, &out),
+            } => sweep::sweep_run(&sweep, task, &out, threads, quiet, isa),
+            SweepCommand::Collect { sweep, out } => sweep::sweep_collect(&sweep, &out),
         },
     }
 }
