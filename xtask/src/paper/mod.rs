@@ -6,6 +6,7 @@ pub(crate) mod check;
 mod figures;
 mod plan;
 pub(crate) mod report;
+mod tables;
 
 use std::path::Path;
 use std::time::Instant;
