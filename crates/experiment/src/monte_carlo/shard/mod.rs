@@ -402,28 +402,7 @@ pub fn run_shard(
             ),
         ));
     }
-    let data = dir.join("groups.bin");
-    let mut file = OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .read(true)
-        .write(true)
-        .open(&data)
-        .map_err(io_err(&data))?;
-    let len = file.metadata().map_err(io_err(&data))?.len();
-    if len < cp.bytes {
-        return Err(shard_err(
-            &data,
-            format!(
-                "holds {len} bytes, its checkpoint counts {}: damaged; delete the directory \
-                 and rerun",
-                cp.bytes
-            ),
-        ));
-    }
-    // Whatever a kill left after the last checkpoint goes.
-    file.set_len(cp.bytes).map_err(io_err(&data))?;
-    file.seek(SeekFrom::End(0)).map_err(io_err(&data))?;
+    let (file, data) = open_groups(dir, &cp)?;
     let resumed_from = cp.groups_done;
     let end = shard_opts
         .max_groups
@@ -484,6 +463,35 @@ pub fn run_shard(
         realisations,
         filter_wall_s: cp.filter_wall_s,
     })
+}
+
+/// `dir/groups.bin` opened for appending after the last checkpointed group:
+/// shorter than the checkpoint says is damage; whatever a kill left after
+/// the checkpoint is cut off.
+fn open_groups(dir: &Path, cp: &Checkpoint) -> Result<(File, std::path::PathBuf), RunError> {
+    let data = dir.join("groups.bin");
+    let mut file = OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .read(true)
+        .write(true)
+        .open(&data)
+        .map_err(io_err(&data))?;
+    let len = file.metadata().map_err(io_err(&data))?.len();
+    if len < cp.bytes {
+        return Err(shard_err(
+            &data,
+            format!(
+                "holds {len} bytes, its checkpoint counts {}: damaged; delete the directory \
+                 and rerun",
+                cp.bytes
+            ),
+        ));
+    }
+    // Whatever a kill left after the last checkpoint goes.
+    file.set_len(cp.bytes).map_err(io_err(&data))?;
+    file.seek(SeekFrom::End(0)).map_err(io_err(&data))?;
+    Ok((file, data))
 }
 
 #[cfg(test)]
