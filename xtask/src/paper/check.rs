@@ -11,25 +11,42 @@ use serde_json::Value;
 /// (the runs are deterministic: a difference means the code or the scenarios
 /// changed since the file was written).
 pub fn check(root: &Path) -> Result<()> {
-    let committed = root.join("docs/reproduction/quick/results.json");
+    check_against(
+        &root.join("docs/reproduction/quick/results.json"),
+        "sins-reproduce-check",
+        "cargo xtask reproduce-paper --quick",
+        |dir| super::reproduce(root, dir, true),
+    )
+}
+
+/// Reruns a report into a scratch directory (`run`) and compares its
+/// `results.json` with the committed one: timing keys skipped, every other
+/// number to 1e-9 relative. Stale: the first 40 differences and an error
+/// naming `rerun`, the command that rewrites the file.
+pub(crate) fn check_against(
+    committed: &Path,
+    scratch: &str,
+    rerun: &str,
+    run: impl FnOnce(&Path) -> Result<Value>,
+) -> Result<()> {
     let old: Value = serde_json::from_str(
-        &std::fs::read_to_string(&committed)
+        &std::fs::read_to_string(committed)
             .with_context(|| format!("reading {}", committed.display()))?,
     )?;
-    let dir = std::env::temp_dir().join(format!("sins-reproduce-check-{}", std::process::id()));
-    let new = super::reproduce(root, &dir, true)?;
+    let dir = std::env::temp_dir().join(format!("{scratch}-{}", std::process::id()));
+    let new = run(&dir);
     let _ = std::fs::remove_dir_all(&dir);
     let mut diffs = Vec::new();
-    compare("", &old, &new, &mut diffs);
+    compare("", &old, &new?, &mut diffs);
     if diffs.is_empty() {
         eprintln!("{} is up to date", committed.display());
         Ok(())
     } else {
-        for d in &diffs {
+        for d in diffs.iter().take(40) {
             eprintln!("  {d}");
         }
         bail!(
-            "{} is stale ({} values differ beyond 1e-9 relative); rerun `cargo xtask reproduce-paper --quick`",
+            "{} is stale ({} values differ beyond 1e-9 relative); rerun `{rerun}`",
             committed.display(),
             diffs.len()
         )

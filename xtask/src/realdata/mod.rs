@@ -13,7 +13,7 @@ use serde_json::{Value, json};
 use sins_experiment::realdata::aided::{AidedOptions, AidedRun, navigate_aided};
 use sins_experiment::{Overrides, Scenario};
 
-use crate::paper::check::compare;
+use crate::paper::check::check_against;
 
 mod figures;
 mod report;
@@ -248,27 +248,10 @@ fn write(path: &Path, text: &str) -> Result<()> {
 /// with the committed one (timings skipped; every other number to 1e-9).
 pub fn check(root: &Path) -> Result<()> {
     let m = read_manifest(root)?;
-    let committed = root.join(&m.out).join("results.json");
-    let old: Value = serde_json::from_str(
-        &std::fs::read_to_string(&committed)
-            .with_context(|| format!("reading {}", committed.display()))?,
-    )?;
-    let dir = std::env::temp_dir().join(format!("sins-real-data-check-{}", std::process::id()));
-    let new = real_data(root, Some(&dir))?;
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut diffs = Vec::new();
-    compare("", &old, &new, &mut diffs);
-    if diffs.is_empty() {
-        eprintln!("{} is up to date", committed.display());
-        Ok(())
-    } else {
-        for d in diffs.iter().take(40) {
-            eprintln!("  {d}");
-        }
-        bail!(
-            "{} is stale ({} values differ beyond 1e-9 relative); rerun `cargo xtask real-data`",
-            committed.display(),
-            diffs.len()
-        )
-    }
+    check_against(
+        &root.join(&m.out).join("results.json"),
+        "sins-real-data-check",
+        "cargo xtask real-data",
+        |dir| real_data(root, Some(dir)),
+    )
 }
