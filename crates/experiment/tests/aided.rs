@@ -103,10 +103,12 @@ fn run(dir: &Path, text: &str) -> Result<AidedRun, String> {
 fn a_simulated_drive_closes_the_loop_consistently() {
     let dir = temp("loop");
     simulate_into(&dir.0);
+    let mut medians = Vec::new();
     for kind in ["ekf", "ukf"] {
         let r = run(&dir.0, &aided_text(kind, "")).unwrap();
         let s = &r.summary;
         let x = s.scores.as_ref().unwrap();
+        medians.push(x.end_h_median_m);
         eprintln!(
             "{kind}: outage-end median {:.3} m, max {:.3} m, inside 3σ {:.3}, position NIS {:.2}, velocity NIS {:.2}",
             x.end_h_median_m,
@@ -137,7 +139,7 @@ fn a_simulated_drive_closes_the_loop_consistently() {
     let u = run(&dir.0, &aided_text("ukf", "")).unwrap();
     let q = run(&dir.0, &aided_text("srukf", "")).unwrap();
     let (a, b) = (
-        u.summary.scores.as_ref().unwrap().end_h_mean_m,
+        u.summary.scores.unwrap().end_h_mean_m,
         q.summary.scores.unwrap().end_h_mean_m,
     );
     assert!((a - b).abs() < 1e-6 * a, "{a} vs {b}");
@@ -146,11 +148,7 @@ fn a_simulated_drive_closes_the_loop_consistently() {
     // (When the EKF let its bias errors decay as Gauss–Markov errors, it
     // forgot the 16 mg turn-on accelerometer bias before the first turn
     // told it from the tilt, and ended at 1.2 m median against 0.5 m.)
-    let e = run(&dir.0, &aided_text("ekf", "")).unwrap();
-    let (me, mu) = (
-        e.summary.scores.unwrap().end_h_median_m,
-        u.summary.scores.unwrap().end_h_median_m,
-    );
+    let (me, mu) = (medians[0], medians[1]);
     assert!((me - mu).abs() < 0.1 * mu, "EKF {me} m, UKF {mu} m");
 }
 
