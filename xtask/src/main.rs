@@ -23,13 +23,17 @@ Tasks:
                whole run about two minutes).
       --check: rerun the quick version and fail if the committed
                docs/reproduction/quick/results.json is stale.
-  real-data [--out DIR] [--check] [--force]
+  real-data [--out DIR] [--check] [--force] [--select]
       Run every filter of configs/real/manifest.toml on every outage schedule
       of it over the real drive data/drive_0708; draw the figures and write
       results.json and the report README.md to DIR (default
       docs/real-data/drive_0708/). About ten seconds. Through
       target/real-data/ and into DIR as for reproduce-paper.
       --check: rerun it and fail if the committed results.json is stale.
+      --select: instead, rerun the choice of the settings chosen by scores
+               (every combination of [selection] of the manifest on its
+               tuning schedule, and the rule there) and write selection.md
+               beside the report. About ten seconds.
   hostile [--quick] [--out DIR]
       Run the release sins against hostile input and faults (every scenario
       value replaced by extreme ones, mutated logs, bad arguments, signals,
@@ -103,11 +107,13 @@ fn main() -> ExitCode {
         Some("real-data") => {
             let mut check = false;
             let mut force = false;
+            let mut selecting = false;
             let mut out: Option<PathBuf> = None;
             let mut it = args[1..].iter();
             while let Some(a) = it.next() {
                 match a.as_str() {
                     "--check" => check = true,
+                    "--select" => selecting = true,
                     "--force" => force = true,
                     "--out" => match it.next() {
                         Some(d) => out = Some(PathBuf::from(d)),
@@ -123,7 +129,9 @@ fn main() -> ExitCode {
                 }
             }
             let root = workspace_root();
-            let result = if check {
+            let result = if selecting {
+                realdata::select(&root)
+            } else if check {
                 realdata::check(&root)
             } else {
                 let scratch = root.join("target/real-data");
