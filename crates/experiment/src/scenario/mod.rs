@@ -11,6 +11,7 @@
 //!    as `{key, message}` ([`crate::Problem`]).
 
 pub mod load;
+mod overrides;
 pub mod raw;
 mod settings;
 mod validate;
@@ -28,7 +29,7 @@ use sins_strapdown::paper::{
 };
 use sins_strapdown::{Integrator, Trajectory};
 
-pub use self::load::Overrides;
+pub use self::overrides::Overrides;
 use self::raw::ScenarioSpec;
 pub(crate) use self::settings::FilterSettings;
 pub use self::settings::{
