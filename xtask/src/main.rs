@@ -46,141 +46,111 @@ Tasks:
       Print this help.
 ";
 
+/// A task's flags: the boolean ones it accepts, and `--out DIR`.
+#[derive(Default)]
+struct Flags {
+    set: Vec<&'static str>,
+    out: Option<PathBuf>,
+}
+
+impl Flags {
+    fn has(&self, flag: &str) -> bool {
+        self.set.contains(&flag)
+    }
+}
+
+/// Parses `args` against the boolean flags `known` and `--out DIR`; the
+/// message on a mistake.
+fn parse(args: &[String], known: &[&'static str]) -> Result<Flags, String> {
+    let mut f = Flags::default();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if a == "--out" {
+            let d = it.next().ok_or("--out needs a directory")?;
+            f.out = Some(PathBuf::from(d));
+        } else if let Some(k) = known.iter().find(|k| **k == a) {
+            f.set.push(k);
+        } else {
+            return Err(format!("unknown argument `{a}`"));
+        }
+    }
+    Ok(f)
+}
+
+fn reproduce_paper(f: &Flags) -> anyhow::Result<()> {
+    let root = workspace_root();
+    let quick = f.has("--quick");
+    if f.has("--check") {
+        return paper::check(&root);
+    }
+    let default = if quick {
+        root.join("docs/reproduction/quick")
+    } else {
+        root.join("docs/reproduction")
+    };
+    let scratch = root.join("target").join(if quick {
+        "reproduction-quick"
+    } else {
+        "reproduction"
+    });
+    let _ = std::fs::remove_dir_all(&scratch);
+    let results = paper::reproduce(&root, &scratch, quick)?;
+    let out = f.out.clone().unwrap_or(default);
+    publish::publish(&scratch, &out, &results, f.has("--force"))
+}
+
+fn real_data(f: &Flags) -> anyhow::Result<()> {
+    let root = workspace_root();
+    if f.has("--select") {
+        return realdata::select(&root);
+    }
+    if f.has("--check") {
+        return realdata::check(&root);
+    }
+    let scratch = root.join("target/real-data");
+    let _ = std::fs::remove_dir_all(&scratch);
+    let out = f
+        .out
+        .clone()
+        .unwrap_or_else(|| realdata::default_out(&root));
+    let results = realdata::real_data(&root, Some(&scratch))?;
+    publish::publish(&scratch, &out, &results, f.has("--force"))
+}
+
+fn hostile_task(f: &Flags) -> anyhow::Result<()> {
+    let root = workspace_root();
+    let out = f.out.clone().unwrap_or_else(|| root.join("target/hostile"));
+    hostile::hostile(&root, &out, f.has("--quick"))
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
+    type Task = fn(&Flags) -> anyhow::Result<()>;
+    let (task, known): (Task, &[&'static str]) = match args.first().map(String::as_str) {
         None | Some("help" | "-h" | "--help") => {
             print!("{HELP}");
-            ExitCode::SUCCESS
+            return ExitCode::SUCCESS;
         }
-        Some("reproduce-paper") => {
-            let mut quick = false;
-            let mut check = false;
-            let mut force = false;
-            let mut out: Option<PathBuf> = None;
-            let mut it = args[1..].iter();
-            while let Some(a) = it.next() {
-                match a.as_str() {
-                    "--quick" => quick = true,
-                    "--check" => check = true,
-                    "--force" => force = true,
-                    "--out" => match it.next() {
-                        Some(d) => out = Some(PathBuf::from(d)),
-                        None => {
-                            eprintln!("--out needs a directory\n\n{HELP}");
-                            return ExitCode::from(2);
-                        }
-                    },
-                    other => {
-                        eprintln!("unknown argument `{other}`\n\n{HELP}");
-                        return ExitCode::from(2);
-                    }
-                }
-            }
-            let root = workspace_root();
-            let result = if check {
-                paper::check(&root)
-            } else {
-                let default = if quick {
-                    root.join("docs/reproduction/quick")
-                } else {
-                    root.join("docs/reproduction")
-                };
-                let scratch = root.join("target").join(if quick {
-                    "reproduction-quick"
-                } else {
-                    "reproduction"
-                });
-                let _ = std::fs::remove_dir_all(&scratch);
-                paper::reproduce(&root, &scratch, quick).and_then(|results| {
-                    publish::publish(&scratch, &out.unwrap_or(default), &results, force)
-                })
-            };
-            match result {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: {e:#}");
-                    ExitCode::FAILURE
-                }
-            }
-        }
-        Some("real-data") => {
-            let mut check = false;
-            let mut force = false;
-            let mut selecting = false;
-            let mut out: Option<PathBuf> = None;
-            let mut it = args[1..].iter();
-            while let Some(a) = it.next() {
-                match a.as_str() {
-                    "--check" => check = true,
-                    "--select" => selecting = true,
-                    "--force" => force = true,
-                    "--out" => match it.next() {
-                        Some(d) => out = Some(PathBuf::from(d)),
-                        None => {
-                            eprintln!("--out needs a directory\n\n{HELP}");
-                            return ExitCode::from(2);
-                        }
-                    },
-                    other => {
-                        eprintln!("unknown argument `{other}`\n\n{HELP}");
-                        return ExitCode::from(2);
-                    }
-                }
-            }
-            let root = workspace_root();
-            let result = if selecting {
-                realdata::select(&root)
-            } else if check {
-                realdata::check(&root)
-            } else {
-                let scratch = root.join("target/real-data");
-                let _ = std::fs::remove_dir_all(&scratch);
-                let out = out.unwrap_or_else(|| realdata::default_out(&root));
-                realdata::real_data(&root, Some(&scratch))
-                    .and_then(|results| publish::publish(&scratch, &out, &results, force))
-            };
-            match result {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: {e:#}");
-                    ExitCode::FAILURE
-                }
-            }
-        }
-        Some("hostile") => {
-            let mut quick = false;
-            let mut out: Option<PathBuf> = None;
-            let mut it = args[1..].iter();
-            while let Some(a) = it.next() {
-                match a.as_str() {
-                    "--quick" => quick = true,
-                    "--out" => match it.next() {
-                        Some(d) => out = Some(PathBuf::from(d)),
-                        None => {
-                            eprintln!("--out needs a directory\n\n{HELP}");
-                            return ExitCode::from(2);
-                        }
-                    },
-                    other => {
-                        eprintln!("unknown argument `{other}`\n\n{HELP}");
-                        return ExitCode::from(2);
-                    }
-                }
-            }
-            let root = workspace_root();
-            let out = out.unwrap_or_else(|| root.join("target/hostile"));
-            match hostile::hostile(&root, &out, quick) {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: {e:#}");
-                    ExitCode::FAILURE
-                }
-            }
-        }
+        Some("reproduce-paper") => (reproduce_paper, &["--quick", "--check", "--force"]),
+        Some("real-data") => (real_data, &["--check", "--force", "--select"]),
+        Some("hostile") => (hostile_task, &["--quick"]),
         Some(other) => {
             eprintln!("unknown task `{other}`\n\n{HELP}");
-            ExitCode::from(2)
+            return ExitCode::from(2);
+        }
+    };
+    let flags = match parse(&args[1..], known) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("{e}\n\n{HELP}");
+            return ExitCode::from(2);
+        }
+    };
+    match task(&flags) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
         }
     }
 }
