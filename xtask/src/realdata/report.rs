@@ -4,11 +4,13 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use anyhow::{Context, Result};
-use sins_experiment::realdata::aided::AidedRun;
+use sins_experiment::realdata::aided::{AidedRun, AidedSummary};
 
 use crate::paper::report::fill;
 
-use super::{Done, GENERATED, Manifest, TEMPLATE, Timings, median, outage_rows, smoothed_variant};
+use super::{
+    Done, GENERATED, Manifest, Publisher, TEMPLATE, Timings, median, outage_rows, smoothed_variant,
+};
 
 fn n(v: f64) -> String {
     if v.is_finite() {
@@ -95,10 +97,9 @@ fn max_inside(run: &AidedRun) -> Vec<f64> {
 
 pub(super) fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<String> {
     let main = &done[0].run;
-    let p = &m.publisher;
     let s = &main.summary;
     let x = s.scores.as_ref().context("the main run has no scores")?;
-    let mut v: BTreeMap<&str, String> = BTreeMap::new();
+    let mut v: Slots = BTreeMap::new();
     v.insert("generated", GENERATED.into());
     v.insert("main", m.variant[0].label.clone());
     v.insert("schedule0", m.schedule[0].label.clone());
@@ -126,6 +127,18 @@ pub(super) fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<S
     v.insert("run_time", format!("{:.3}", median(&timings.main)));
     v.insert("machine", crate::paper::report::machine());
     v.insert("timed_runs", timings.main.len().to_string());
+    smoothed_slots(&mut v, m, done, timings)?;
+    publisher_slots(&mut v, &m.publisher);
+    run_slots(&mut v, s)?;
+    fill(TEMPLATE, &v)
+}
+
+type Slots = BTreeMap<&'static str, String>;
+
+/// The smoothed run's slots: its worst and median largest error inside
+/// the outages, its time, and the forward filter's worst for comparison.
+fn smoothed_slots(v: &mut Slots, m: &Manifest, done: &[Done], timings: &Timings) -> Result<()> {
+    let main = &done[0].run;
     let sv = smoothed_variant(m).context("the manifest has no smoothed variant")?;
     let sm = &done
         .iter()
@@ -151,6 +164,31 @@ pub(super) fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<S
             .as_ref()
             .map_or(f64::NAN, |x| x.inside_3sigma)),
     );
+    Ok(())
+}
+
+/// The publisher's figures.
+fn publisher_slots(v: &mut Slots, p: &Publisher) {
+    v.insert("p_median", n(p.end_h_median_m));
+    v.insert("p_mean", n(p.end_h_mean_m));
+    v.insert("p_max", n(p.end_h_max_m));
+    v.insert("p_median_next", n(p.end_h_median_next_sample_m));
+    v.insert("p_mean_next", n(p.end_h_mean_next_sample_m));
+    v.insert("p_max_next", n(p.end_h_max_next_sample_m));
+    v.insert("p_rms", n(p.rms_h_m));
+    v.insert(
+        "p_time",
+        format!("{:.0}–{:.0}", p.run_time_s[0], p.run_time_s[1]),
+    );
+    v.insert(
+        "p_smoothed",
+        format!("{} / {}", n(p.smoothed_max_m), n(p.smoothed_median_m)),
+    );
+}
+
+/// The sentences on the main run: its start, updates, innovations and
+/// standing periods.
+fn run_slots(v: &mut Slots, s: &AidedSummary) -> Result<()> {
     let st = s
         .still
         .as_ref()
@@ -169,21 +207,6 @@ pub(super) fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<S
                 .join(", "),
             st.vetoed_s
         ),
-    );
-    v.insert("p_median", n(p.end_h_median_m));
-    v.insert("p_mean", n(p.end_h_mean_m));
-    v.insert("p_max", n(p.end_h_max_m));
-    v.insert("p_median_next", n(p.end_h_median_next_sample_m));
-    v.insert("p_mean_next", n(p.end_h_mean_next_sample_m));
-    v.insert("p_max_next", n(p.end_h_max_next_sample_m));
-    v.insert("p_rms", n(p.rms_h_m));
-    v.insert(
-        "p_time",
-        format!("{:.0}–{:.0}", p.run_time_s[0], p.run_time_s[1]),
-    );
-    v.insert(
-        "p_smoothed",
-        format!("{} / {}", n(p.smoothed_max_m), n(p.smoothed_median_m)),
     );
     v.insert(
         "start",
@@ -239,7 +262,7 @@ pub(super) fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<S
             pct(s.nis.velocity_inside_95)
         ),
     );
-    fill(TEMPLATE, &v)
+    Ok(())
 }
 
 fn median_of(sorted: &[f64]) -> f64 {
