@@ -70,10 +70,16 @@ pub fn log_rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
 /// ```
 #[must_use]
 pub fn error_angle(q_est: &Quaternion<f64>, q_true: &Quaternion<f64>) -> f64 {
-    let Some(inv) = q_true.try_inverse() else {
-        return f64::NAN;
-    };
-    let d = q_est * inv;
+    q_true
+        .try_inverse()
+        .map_or(f64::NAN, |inv| error_angle_to_inverse(q_est, &inv))
+}
+
+/// [`error_angle`] with the truth's inverse `q⁻¹` already computed (the
+/// same number, bit for bit): for many estimates against one truth.
+#[must_use]
+pub fn error_angle_to_inverse(q_est: &Quaternion<f64>, q_true_inv: &Quaternion<f64>) -> f64 {
+    let d = q_est * q_true_inv;
     if d.norm_squared() == 0.0 {
         return f64::NAN;
     }

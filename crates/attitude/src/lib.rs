@@ -107,7 +107,9 @@ mod kinematics;
 pub mod real;
 mod step;
 
-pub use angles::{EulerAngles, error_angle, exp_rotation_vector, log_rotation_vector};
+pub use angles::{
+    EulerAngles, error_angle, error_angle_to_inverse, exp_rotation_vector, log_rotation_vector,
+};
 pub use kinematics::{
     dcm, from_scalar_first, kinematics, omega, rotate, rotate_dcm, to_scalar_first,
 };

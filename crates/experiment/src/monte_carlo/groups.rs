@@ -22,7 +22,14 @@ pub(super) struct GroupSink<'a> {
     observer: Option<&'a dyn Observer>,
     /// The current step's estimates of the lanes not excluded, in lane order.
     pending: Vec<(usize, sins_strapdown::paper::Estimate)>,
+    /// The NEES inputs of up to [`NEES_LANES`] lanes, reused step by step.
+    nees_in: NeesInputs,
 }
+
+type NeesInputs = (
+    [nalgebra::SVector<f64, 6>; NEES_LANES],
+    [nalgebra::Matrix6<f64>; NEES_LANES],
+);
 
 impl<S: Source<Truth = Truth>> Sink<S, dyn PaperBatch> for GroupSink<'_> {
     fn estimate(&mut self, _k: u64, _source: &S, lane: usize, batch: &dyn PaperBatch) {
@@ -39,16 +46,23 @@ impl<S: Source<Truth = Truth>> Sink<S, dyn PaperBatch> for GroupSink<'_> {
         }
         let truth = source.truth().expect("a simulated source knows the truth");
         let row = (k / self.decimation) as usize;
+        let (e, p) = &mut self.nees_in;
         for chunk in self.pending.chunks(NEES_LANES) {
-            let mut e = [nalgebra::SVector::<f64, 6>::zeros(); NEES_LANES];
-            let mut p = [nalgebra::Matrix6::<f64>::identity(); NEES_LANES];
-            for (j, (_, est)) in chunk.iter().enumerate() {
-                if let Some(c) = &est.cov {
-                    e[j] = metrics::pos_vel_error(est, &truth.nav);
-                    p[j] = *c;
+            // A lane without a covariance, or past the chunk's end: a zero
+            // error and an identity block (a NEES that is not used).
+            for j in 0..NEES_LANES {
+                match chunk.get(j).and_then(|(_, est)| est.cov.as_ref().map(|c| (est, c))) {
+                    Some((est, c)) => {
+                        e[j] = metrics::pos_vel_error(est, &truth.nav);
+                        p[j] = *c;
+                    }
+                    None => {
+                        e[j] = nalgebra::SVector::<f64, 6>::zeros();
+                        p[j] = nalgebra::Matrix6::<f64>::identity();
+                    }
                 }
             }
-            let nees = consistency::nees_nested_lanes(&e, &p, 3);
+            let nees = consistency::nees_nested_lanes(e, p, 3);
             for ((lane, est), nees) in chunk.iter().zip(nees) {
                 let m = Metrics::with_nees(est, truth, nees);
                 self.sums[row].add(&m);
@@ -98,6 +112,10 @@ pub(super) fn run_group(
             excluded: &excluded,
             observer: (first && observer.wants_steps()).then_some(observer),
             pending: Vec::with_capacity(indices.len()),
+            nees_in: (
+                [nalgebra::SVector::<f64, 6>::zeros(); NEES_LANES],
+                [nalgebra::Matrix6::<f64>::identity(); NEES_LANES],
+            ),
         };
         walk(
             &mut source,

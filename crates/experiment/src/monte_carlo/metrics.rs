@@ -2,7 +2,7 @@
 //! statistics, and the observer hooks that see it.
 
 use nalgebra::{SVector, UnitQuaternion, Vector3};
-use sins_attitude::{EulerAngles, error_angle};
+use sins_attitude::{EulerAngles, error_angle_to_inverse};
 use sins_strapdown::NavState;
 use sins_strapdown::paper::Estimate;
 use sins_ukf::consistency::nees_nested;
@@ -19,6 +19,9 @@ pub struct Truth {
     /// The attitude's roll, pitch, yaw (computed once per sample, shared by
     /// every realisation's metrics).
     pub euler: EulerAngles,
+    /// The attitude's inverse `q⁻¹` (`None` for a zero quaternion), for the
+    /// attitude-error angle of every realisation.
+    pub q_inv: Option<nalgebra::Quaternion<f64>>,
 }
 
 impl Truth {
@@ -27,6 +30,7 @@ impl Truth {
     pub fn new(nav: NavState, f: Vector3<f64>, w: Vector3<f64>) -> Self {
         Self {
             euler: euler(&nav.q),
+            q_inv: nav.q.try_inverse(),
             nav,
             f,
             w,
@@ -154,7 +158,11 @@ impl Metrics {
         Self {
             pos_err_sq: [er.x * er.x, er.y * er.y, er.z * er.z],
             vel_err_sq: ev.norm_squared(),
-            att_err_deg_sq: error_angle(&est.nav.q, &truth.q).to_degrees().powi(2),
+            att_err_deg_sq: truth_state
+                .q_inv
+                .map_or(f64::NAN, |inv| error_angle_to_inverse(&est.nav.q, &inv))
+                .to_degrees()
+                .powi(2),
             nees_pos,
             nees_pos_vel,
             pos_err_sq_sq: er.norm_squared().powi(2),
