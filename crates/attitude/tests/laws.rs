@@ -6,8 +6,9 @@ use approx::assert_relative_eq;
 use nalgebra::{Matrix3, Matrix4, Quaternion, UnitQuaternion, Vector3, Vector4};
 use proptest::prelude::*;
 use sins_attitude::{
-    EulerAngles, dcm, error_angle, exact_step, exp_rotation_vector, from_scalar_first, kinematics,
-    log_rotation_vector, omega, rk4_step, rk4_step_staged, rotate, rotate_dcm, to_scalar_first,
+    EulerAngles, dcm, error_angle, error_angle_to_inverse, exact_step, exp_rotation_vector,
+    from_scalar_first, kinematics, log_rotation_vector, omega, rk4_step, rk4_step_staged, rotate,
+    rotate_dcm, to_scalar_first,
 };
 
 fn unit_quat() -> impl Strategy<Value = Quaternion<f64>> {
@@ -213,6 +214,12 @@ proptest! {
         // Scale and sign of either argument do not matter; it is symmetric.
         prop_assert!((error_angle(&(-est * s), &(q * 2.0)) - a).abs() < 1e-13);
         prop_assert!((error_angle(&q, &est) - a).abs() < 1e-13);
+        // With the truth's inverse given: the same number, bit for bit.
+        let inv = (q * s).try_inverse().unwrap();
+        prop_assert_eq!(
+            error_angle_to_inverse(&est, &inv).to_bits(),
+            error_angle(&est, &(q * s)).to_bits()
+        );
     }
 
     #[test]

@@ -51,7 +51,10 @@ impl<S: Source<Truth = Truth>> Sink<S, dyn PaperBatch> for GroupSink<'_> {
             // A lane without a covariance, or past the chunk's end: a zero
             // error and an identity block (a NEES that is not used).
             for j in 0..NEES_LANES {
-                match chunk.get(j).and_then(|(_, est)| est.cov.as_ref().map(|c| (est, c))) {
+                match chunk
+                    .get(j)
+                    .and_then(|(_, est)| est.cov.as_ref().map(|c| (est, c)))
+                {
                     Some((est, c)) => {
                         e[j] = metrics::pos_vel_error(est, &truth.nav);
                         p[j] = *c;
