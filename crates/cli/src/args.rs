@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use sins_strapdown::paper::batch::Isa;
 
 #[derive(Parser)]
@@ -15,6 +15,22 @@ use sins_strapdown::paper::batch::Isa;
 pub(crate) struct Cli {
     #[command(subcommand)]
     pub(crate) command: Command,
+}
+
+/// How a Monte Carlo runs here (`run` and `sweep run`): none of it changes
+/// the numbers.
+#[derive(Args)]
+pub(crate) struct Workers {
+    /// Worker threads, 0 for all cores (overrides the file).
+    #[arg(long)]
+    pub(crate) threads: Option<u64>,
+    /// No progress bar.
+    #[arg(long)]
+    pub(crate) quiet: bool,
+    /// Instruction set of the structured filter: generic, avx2 or avx512
+    /// (default: the widest this CPU has; results do not depend on it).
+    #[arg(long, value_parser = parse_isa)]
+    pub(crate) isa: Option<Isa>,
 }
 
 #[derive(Subcommand)]
@@ -34,16 +50,8 @@ pub(crate) enum Command {
         /// Seed (overrides the file).
         #[arg(long)]
         seed: Option<u64>,
-        /// Worker threads, 0 for all cores (overrides the file).
-        #[arg(long)]
-        threads: Option<u64>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-        /// Instruction set of the structured filter: generic, avx2 or avx512
-        /// (default: the widest this CPU has; results do not depend on it).
-        #[arg(long, value_parser = parse_isa)]
-        isa: Option<Isa>,
+        #[command(flatten)]
+        workers: Workers,
         /// Exit 3 (after writing the result) when the average position NEES
         /// is outside its 99.9 % band for more than half the run; without
         /// it, that verdict is a warning.
@@ -259,15 +267,8 @@ pub(crate) enum SweepCommand {
         /// The sweep's output directory (the same for every task).
         #[arg(long)]
         out: PathBuf,
-        /// Worker threads, 0 for all cores (overrides the file).
-        #[arg(long)]
-        threads: Option<u64>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-        /// Instruction set of the structured filter (as for `run`).
-        #[arg(long, value_parser = parse_isa)]
-        isa: Option<Isa>,
+        #[command(flatten)]
+        workers: Workers,
     },
     /// Merge every point's shards: DIR/POINT/result/ (as `sins merge`
     /// writes), DIR/sweep.csv (the swept values and the final RMS and NEES

@@ -20,7 +20,7 @@ mod plot;
 mod sensors;
 mod sweep;
 
-use args::{Cli, Command, SweepCommand};
+use args::{Cli, Command, SweepCommand, Workers};
 use common::{done, install_signal_handlers, overrides};
 use logs::{AlignArgs, align_cmd, navigate_cmd, simulate_cmd};
 use plot::plot_cmd;
@@ -103,9 +103,12 @@ fn main() -> ExitCode {
             out,
             runs,
             seed,
-            threads,
-            quiet,
-            isa,
+            workers:
+                Workers {
+                    threads,
+                    quiet,
+                    isa,
+                },
             fail_inconsistent,
             set,
             shard,
@@ -138,9 +141,12 @@ fn main() -> ExitCode {
                 sweep,
                 task,
                 out,
-                threads,
-                quiet,
-                isa,
+                workers:
+                    Workers {
+                        threads,
+                        quiet,
+                        isa,
+                    },
             } => sweep::sweep_run(&sweep, task, &out, threads, quiet, isa),
             SweepCommand::Collect { sweep, out } => sweep::sweep_collect(&sweep, &out),
         },
