@@ -239,6 +239,77 @@ impl Sink<LogSource<'_>, dyn PaperBatch> for NavRows {
     }
 }
 
+/// The IMU samples after `t_0` start one interval after it, and the truth
+/// (if given) has a row at each of their times.
+fn check_times(
+    samples: &[Vec<f64>],
+    rest: &[&Vec<f64>],
+    truth: Option<&TruthLog>,
+    t0: f64,
+    dt: f64,
+    tol: f64,
+) -> Result<(), NavigateError> {
+    if rest.is_empty() {
+        return Err(NavigateError::Input(format!(
+            "no IMU sample after the truth's first row t_0 = {t0} s: the IMU log spans {} … {} s",
+            samples[0][0],
+            samples[samples.len() - 1][0]
+        )));
+    }
+    if let Some(r) = rest.first()
+        && (r[0] - (t0 + dt)).abs() > tol
+    {
+        return Err(NavigateError::Input(format!(
+            "the first IMU sample after t_0 = {t0} s is at {} s, not one interval ({dt} s) later",
+            r[0]
+        )));
+    }
+    if let Some(tr) = truth {
+        if tr.t.len() < rest.len() + 1 {
+            return Err(NavigateError::Input(format!(
+                "the truth has {} rows, fewer than the {} times t_0 … t_N of the IMU log",
+                tr.t.len(),
+                rest.len() + 1
+            )));
+        }
+        for (k, r) in rest.iter().enumerate() {
+            if (tr.t[k + 1] - r[0]).abs() > tol {
+                return Err(NavigateError::Input(format!(
+                    "truth row {} is at t = {} s, the IMU sample at {} s",
+                    k + 2,
+                    tr.t[k + 1],
+                    r[0]
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The initial truth of the walk: the first truth row, else the scenario's
+/// initial state; the sensor errors from the truth's columns, else the
+/// draws of realisation 0.
+fn start_of(sc: &Scenario, truth: Option<&TruthLog>, imu0: Option<[f64; 6]>) -> LaneStart {
+    let sim = Simulated::new(sc, sc.seed(), &[0]);
+    let mut start: LaneStart = *sim.start(0);
+    if let Some(tr) = truth {
+        start.nav = tr.nav[0];
+        start.nav.q = UnitQuaternion::new_normalize(start.nav.q).into_inner();
+        (start.f, start.w) = tr.imu0;
+        if let Some(e) = tr.sensor_errors {
+            let v = |i: usize| Vector3::new(e[i], e[i + 1], e[i + 2]);
+            start.sensor = SensorErrors {
+                accel_scale_factor: v(0),
+                gyro_scale_factor: v(3),
+                accel_bias: v(6),
+                gyro_bias: v(9),
+            };
+        }
+    }
+    start.imu0 = imu0;
+    start
+}
+
 /// `navigate`: the scenario's filter (or plain strapdown for
 /// `filter = "none"`) over a recorded IMU log. The sample interval comes from
 /// the log's `t` column and replaces the scenario's (it sets `Q` and `R`).
@@ -267,40 +338,7 @@ pub fn navigate(
         .next()
         .map(|r| [r[1], r[2], r[3], r[4], r[5], r[6]]);
     let rest: Vec<&Vec<f64>> = samples.iter().filter(|r| r[0] > t0 + tol).collect();
-    if rest.is_empty() {
-        return Err(NavigateError::Input(format!(
-            "no IMU sample after the truth's first row t_0 = {t0} s: the IMU log spans {} … {} s",
-            samples[0][0],
-            samples[samples.len() - 1][0]
-        )));
-    }
-    if let Some(r) = rest.first()
-        && (r[0] - (t0 + dt)).abs() > tol
-    {
-        return Err(NavigateError::Input(format!(
-            "the first IMU sample after t_0 = {t0} s is at {} s, not one interval ({dt} s) later",
-            r[0]
-        )));
-    }
-    if let Some(tr) = &truth {
-        if tr.t.len() < rest.len() + 1 {
-            return Err(NavigateError::Input(format!(
-                "the truth has {} rows, fewer than the {} times t_0 … t_N of the IMU log",
-                tr.t.len(),
-                rest.len() + 1
-            )));
-        }
-        for (k, r) in rest.iter().enumerate() {
-            if (tr.t[k + 1] - r[0]).abs() > tol {
-                return Err(NavigateError::Input(format!(
-                    "truth row {} is at t = {} s, the IMU sample at {} s",
-                    k + 2,
-                    tr.t[k + 1],
-                    r[0]
-                )));
-            }
-        }
-    }
+    check_times(&samples, &rest, truth.as_ref(), t0, dt, tol)?;
     let calibrated = sc.states() == StateSize::Real28
         && matches!(
             sc.sensor_start(),
@@ -311,26 +349,7 @@ pub fn navigate(
             "initial_sensor_errors = \"calibrated\" or \"true\" needs the sensor-error columns sax … bwz in --truth".into(),
         ));
     }
-    // The initial truth: the first truth row, else the scenario's initial
-    // state; the sensor errors from the truth's columns, else the draws of
-    // realisation 0.
-    let sim = Simulated::new(sc, sc.seed(), &[0]);
-    let mut start: LaneStart = *sim.start(0);
-    if let Some(tr) = &truth {
-        start.nav = tr.nav[0];
-        start.nav.q = UnitQuaternion::new_normalize(start.nav.q).into_inner();
-        (start.f, start.w) = tr.imu0;
-        if let Some(e) = tr.sensor_errors {
-            let v = |i: usize| Vector3::new(e[i], e[i + 1], e[i + 2]);
-            start.sensor = SensorErrors {
-                accel_scale_factor: v(0),
-                gyro_scale_factor: v(3),
-                accel_bias: v(6),
-                gyro_bias: v(9),
-            };
-        }
-    }
-    start.imu0 = imu0;
+    let start = start_of(sc, truth.as_ref(), imu0);
     let filter = sc.paper_filter(dt, InitialError::Zero, isa);
     let mut batch = filter
         .batch(1)

@@ -169,38 +169,18 @@ pub fn align_records(
             samples.len()
         ));
     }
-    let n = samples.len() as f64;
-    let f_mean = samples.iter().map(|s| s.1 * s.0).sum::<Vector3<f64>>() / t;
-    let w_mean = samples.iter().map(|s| s.2 * s.0).sum::<Vector3<f64>>() / t;
-    let dt_mean = t / n;
-    let spread = |mean: &Vector3<f64>, pick: fn(&Sample) -> Vector3<f64>| {
-        let var = samples
-            .iter()
-            .map(|s| (pick(s) - mean).component_mul(&(pick(s) - mean)))
-            .sum::<Vector3<f64>>()
-            / (n - 1.0);
-        var.map(f64::sqrt)
-    };
-    let sf = spread(&f_mean, |s| s.1);
-    let sw = spread(&w_mean, |s| s.2);
-    let (na, ng) = (sf * dt_mean.sqrt(), sw * dt_mean.sqrt());
+    let Moments {
+        f_mean,
+        w_mean,
+        sf,
+        na,
+        ng,
+    } = moments(&samples, t);
     let (roll, pitch) = level(&f_mean);
     let site = Site::new(req.lat, req.h);
     let g = site.gravity;
-    let gyro = req.sensor.gyro();
-    let accel = req.sensor.accel();
-    let in_run = |gm: Option<sins_imu::GaussMarkov>| gm.map_or_else(Vector3::zeros, |m| m.sigma);
     let horiz = |v: Vector3<f64>| v.x.max(v.y);
-    let bg = horiz(
-        (gyro.bias_sigma().component_mul(&gyro.bias_sigma())
-            + in_run(gyro.bias_instability()).component_mul(&in_run(gyro.bias_instability())))
-        .map(f64::sqrt),
-    );
-    let ba = horiz(
-        (accel.bias_sigma().component_mul(&accel.bias_sigma())
-            + in_run(accel.bias_instability()).component_mul(&in_run(accel.bias_instability())))
-        .map(f64::sqrt),
-    );
+    let (bg, ba) = horizontal_bias_sigmas(req.sensor);
     let level_sigma = ba.hypot(horiz(na) / t.sqrt()) / g;
     let rate_sigma = bg.hypot(horiz(ng) / t.sqrt());
     let yaw = gyrocompass(&w_mean, roll, pitch);
@@ -252,6 +232,64 @@ pub fn align_records(
         max_yaw_sigma_deg: req.max_yaw_sigma.to_degrees(),
         warnings,
     })
+}
+
+/// The window's means, spreads and white-noise densities.
+struct Moments {
+    /// Mean specific force and rate (weighted by the intervals).
+    f_mean: Vector3<f64>,
+    w_mean: Vector3<f64>,
+    /// The specific force's sample standard deviation.
+    sf: Vector3<f64>,
+    /// The noise densities they make at the mean interval (per √Hz).
+    na: Vector3<f64>,
+    ng: Vector3<f64>,
+}
+
+/// [`Moments`] of `samples`, `t` s in all.
+fn moments(samples: &[Sample], t: f64) -> Moments {
+    let n = samples.len() as f64;
+    let f_mean = samples.iter().map(|s| s.1 * s.0).sum::<Vector3<f64>>() / t;
+    let w_mean = samples.iter().map(|s| s.2 * s.0).sum::<Vector3<f64>>() / t;
+    let dt_mean = t / n;
+    let spread = |mean: &Vector3<f64>, pick: fn(&Sample) -> Vector3<f64>| {
+        let var = samples
+            .iter()
+            .map(|s| (pick(s) - mean).component_mul(&(pick(s) - mean)))
+            .sum::<Vector3<f64>>()
+            / (n - 1.0);
+        var.map(f64::sqrt)
+    };
+    let sf = spread(&f_mean, |s| s.1);
+    let sw = spread(&w_mean, |s| s.2);
+    let (na, ng) = (sf * dt_mean.sqrt(), sw * dt_mean.sqrt());
+    Moments {
+        f_mean,
+        w_mean,
+        sf,
+        na,
+        ng,
+    }
+}
+
+/// The larger horizontal gyro and accelerometer bias σ of `sensor`: its
+/// turn-on spread and in-run instability together.
+fn horizontal_bias_sigmas(sensor: &ImuModel) -> (f64, f64) {
+    let gyro = sensor.gyro();
+    let accel = sensor.accel();
+    let in_run = |gm: Option<sins_imu::GaussMarkov>| gm.map_or_else(Vector3::zeros, |m| m.sigma);
+    let horiz = |v: Vector3<f64>| v.x.max(v.y);
+    let bg = horiz(
+        (gyro.bias_sigma().component_mul(&gyro.bias_sigma())
+            + in_run(gyro.bias_instability()).component_mul(&in_run(gyro.bias_instability())))
+        .map(f64::sqrt),
+    );
+    let ba = horiz(
+        (accel.bias_sigma().component_mul(&accel.bias_sigma())
+            + in_run(accel.bias_instability()).component_mul(&in_run(accel.bias_instability())))
+        .map(f64::sqrt),
+    );
+    (bg, ba)
 }
 
 /// The samples of `records` inside `[from, to]` as rates in the vehicle's

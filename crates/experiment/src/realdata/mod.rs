@@ -19,7 +19,7 @@ use sins_logs::csv::CsvText;
 use sins_logs::imu::{self, ImuReader, ImuRecord};
 use sins_logs::nav::{COLUMNS, ERROR_COLUMNS};
 use sins_logs::truth::{TruthReader, TruthRecord};
-use sins_strapdown::mechanization::wgs84::{EarthNav, Increment};
+use sins_strapdown::mechanization::wgs84::{EarthNav, Increment, Mechanization};
 
 use crate::files::earth::wrap_deg;
 use crate::monte_carlo::earth::increment_of;
@@ -146,6 +146,49 @@ impl<R: std::io::BufRead> Rows<R> {
     }
 }
 
+/// The free-inertial navigator between the truth's epochs.
+struct Free {
+    mech: Mechanization,
+    s: EarthNav,
+    /// The last increment (the next step's coning and sculling terms).
+    prev: Increment,
+    t_now: f64,
+}
+
+impl Free {
+    /// Integrates `inc`, which ends at `t_k`, split at every truth epoch
+    /// inside `(t_now, t_k]`, where a row is written.
+    fn advance<R: std::io::BufRead>(
+        &mut self,
+        mut inc: Increment,
+        t_k: f64,
+        truth: &mut Rows<R>,
+        out: &mut Output,
+    ) -> Result<(), LogError> {
+        while let Some(tr) = truth.peek()? {
+            if tr.t > t_k {
+                break;
+            }
+            let tr = truth.take()?.expect("peeked");
+            if tr.t <= self.t_now {
+                continue;
+            }
+            let (part, rest) = inc.split((tr.t - self.t_now) / (t_k - self.t_now));
+            self.s = self.mech.step(&self.s, &self.prev, &part);
+            self.prev = part;
+            out.row(&self.s, &tr);
+            self.t_now = tr.t;
+            inc = rest;
+        }
+        if inc.dt > 0.0 {
+            self.s = self.mech.step(&self.s, &self.prev, &inc);
+            self.prev = inc;
+            self.t_now = t_k;
+        }
+        Ok(())
+    }
+}
+
 /// Free-inertial navigation over `imu` started from the first row of
 /// `truth` (see the module docs). The Earth settings give the
 /// mechanization's vertical channel, the IMU's mount rotation and time
@@ -188,11 +231,13 @@ pub fn navigate(
         errors: CsvText::new(&ERROR_COLUMNS),
         lever: earth.lever_arm,
     };
-    let mech = earth.mechanization;
-    let mut s = nav_state(&first);
-    out.row(&s, &first);
-    let mut prev = Increment::zero(dt);
-    let mut t_now = first.t;
+    let mut free = Free {
+        mech: earth.mechanization,
+        s: nav_state(&first),
+        prev: Increment::zero(dt),
+        t_now: first.t,
+    };
+    out.row(&free.s, &first);
     let mut t_prev: Option<f64> = None;
     let (mut used, mut gaps, mut gap_s) = (0u64, 0usize, 0.0);
     for r in head.into_iter().map(Ok).chain(reader) {
@@ -204,39 +249,19 @@ pub fn navigate(
             gaps += 1;
             gap_s += t_k - t_start;
         }
-        if t_k <= t_now {
+        if t_k <= free.t_now {
             continue;
         }
         let z = [
             r.accel.x, r.accel.y, r.accel.z, r.gyro.x, r.gyro.y, r.gyro.z,
         ];
         let mut inc = increment_of(&z, kind, t_k - t_start).mounted(&earth.mount);
-        if t_start < t_now {
+        if t_start < free.t_now {
             // Only the part after the current time.
-            inc = inc.split((t_now - t_start) / (t_k - t_start)).1;
+            inc = inc.split((free.t_now - t_start) / (t_k - t_start)).1;
         }
         used += 1;
-        // Truth epochs inside (t_now, t_k]: split there and write a row.
-        while let Some(tr) = truth.peek()? {
-            if tr.t > t_k {
-                break;
-            }
-            let tr = truth.take()?.expect("peeked");
-            if tr.t <= t_now {
-                continue;
-            }
-            let (part, rest) = inc.split((tr.t - t_now) / (t_k - t_now));
-            s = mech.step(&s, &prev, &part);
-            prev = part;
-            out.row(&s, &tr);
-            t_now = tr.t;
-            inc = rest;
-        }
-        if inc.dt > 0.0 {
-            s = mech.step(&s, &prev, &inc);
-            prev = inc;
-            t_now = t_k;
-        }
+        free.advance(inc, t_k, &mut truth, &mut out)?;
         if truth.peek()?.is_none() {
             break;
         }
