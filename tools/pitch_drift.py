@@ -40,26 +40,36 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+def key(t):
+    """A row's time as a key shared by files that may format it differently."""
+    return round(float(t), 3)
+
+
 def pitch_inside_outages(d):
-    fwd = {r["t"]: r for r in read_csv(d / "forward.csv")}
+    fwd = {key(r["t"]): r for r in read_csv(d / "forward.csv")}
     smo = read_csv(d / "nav.csv")
+    print("per outage, at each whole second t: forward − smoothed pitch / forward pitch σ, °")
     for o in read_csv(d / "outages.csv"):
         a, b = float(o["start_s"]), float(o["end_s"])
         cells = []
         for r in smo:
             t = float(r["t"])
-            if a <= t < b and abs(t - round(t)) < 1e-6 and r["t"] in fwd:
-                f = fwd[r["t"]]
+            if a <= t < b and abs(t - round(t)) < 1e-6 and key(t) in fwd:
+                f = fwd[key(t)]
                 dp = float(f["pitch_deg"]) - float(r["pitch_deg"])
                 cells.append(f"{t:.0f}:{dp:+.2f}/{float(f['spitch_deg']):.2f}")
-        print(f"outage {o['outage']} (end H {float(o['end_h_m']):.2f} m smoothed): "
+        print(f"outage {o['outage']} (smoothed: largest H error inside {float(o['max_h_m']):.2f} m): "
               + " ".join(cells))
 
 
 def imu_bins():
+    """The raw IMU rows in 1 s bins of the scenario's time. Rows that repeat
+    the previous one exactly (the logger's re-reads, which the scenario
+    drops) are dropped here too."""
     bins = {}
     with open(IMU) as f:
         t0 = None
+        last = None
         for line in f:
             p = line.strip().split(",")
             if len(p) != 7:
@@ -68,6 +78,9 @@ def imu_bins():
                 v = [float(x) for x in p]
             except ValueError:
                 continue
+            if v[:6] == last:
+                continue
+            last = v[:6]
             if t0 is None:
                 t0 = v[6]
             t = (v[6] - t0) / 1000 * (1 + CLOCK_PPM) + IMU_START_S + TIME_OFFSET_S
@@ -131,6 +144,9 @@ def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     d = Path(sys.argv[1])
+    for name in ("forward.csv", "nav.csv", "states.csv", "outages.csv"):
+        if not (d / name).is_file():
+            sys.exit(f"{d / name} is missing: run `sins navigate … --smooth --out {d}` first")
     pitch_inside_outages(d)
     bias_correlations(d)
 

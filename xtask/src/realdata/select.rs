@@ -31,6 +31,9 @@ pub(super) struct Selection {
     min_inside_3sigma: f64,
     /// Dotted scenario key → the values tried; every combination runs.
     candidates: BTreeMap<String, Vec<toml::Value>>,
+    /// When and how the list and the rule were written (printed as given).
+    #[serde(default)]
+    note: Option<String>,
 }
 
 /// One candidate's settings and scores on the tuning schedule.
@@ -169,6 +172,9 @@ fn markdown(
          [`configs/real/manifest.toml`](../../../configs/real/manifest.toml)).\n",
         100.0 * sel.min_inside_3sigma
     );
+    if let Some(n) = &sel.note {
+        let _ = writeln!(s, "{}\n", n.trim());
+    }
     match pick {
         Some(p) => {
             let _ = writeln!(s, "**The pick:**\n");
@@ -183,7 +189,7 @@ fn markdown(
             }
             let _ = writeln!(
                 s,
-                "\nOn the tuning schedule: worst {:.2} m, median {:.2} m, {:.1} % inside 3σ.\n",
+                "\nOn the tuning schedule: worst {:.3} m, median {:.2} m, {:.1} % inside 3σ.\n",
                 p.worst,
                 p.median,
                 100.0 * p.inside
@@ -205,7 +211,7 @@ fn markdown(
         let vals: Vec<String> = keys.iter().map(|k| show(&t.set[*k])).collect();
         let _ = writeln!(
             s,
-            "| {} | {:.2} | {:.2} | {:.2} | {:.1} % | {} |",
+            "| {} | {:.3} | {:.2} | {:.2} | {:.1} % | {} |",
             vals.join(" | "),
             t.worst,
             t.median,
