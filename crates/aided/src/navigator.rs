@@ -97,6 +97,24 @@ where
         self.history[self.head] = (self.t, self.filter.state().nav.vel);
     }
 
+    /// Keeps the history on the corrected trajectory: an update that moved
+    /// the velocity from `before` moves every kept velocity by the same
+    /// `δv` (over the history's span of a second the correction is the same
+    /// to first order), so that a later velocity's latency shift
+    /// `v̂(t) − v̂(t − latency)` is the propagation's alone and not this
+    /// update's correction counted again.
+    fn follow_correction(&mut self, before: &Vector3<f64>) {
+        let dv = self.filter.state().nav.vel - before;
+        if dv == Vector3::zeros() {
+            return;
+        }
+        for (t, v) in &mut self.history {
+            if t.is_finite() {
+                *v += dv;
+            }
+        }
+    }
+
     /// The estimated velocity at `t` within the kept history (linear
     /// between the kept steps), or `None` when `t` is older.
     #[must_use]
@@ -154,9 +172,11 @@ where
             lever: self.lever,
             cov: *cov,
         };
+        let before = self.filter.state().nav.vel;
         let u = self
             .filter
             .update_gated(&m, &nalgebra::SVector::zeros(), max_nis)?;
+        self.follow_correction(&before);
         match u {
             Update::Applied(_) => self.counts.position_used += 1,
             Update::Rejected(_) => self.counts.position_rejected += 1,
@@ -170,7 +190,11 @@ where
     /// `T` has `latency = T/2`). The velocity change the filter itself
     /// estimates over the latency is added to the measurement,
     /// `v(t) ≈ v_gnss + v̂(t) − v̂(t − latency)` (its error over a fraction of
-    /// a second is left out of the model). The lever-arm term uses the body
+    /// a second is left out of the model). Both `v̂` are on the corrected
+    /// trajectory: every update and reset moves the kept past velocities by
+    /// its own velocity correction, so that a position update just before
+    /// (which after an outage may correct the velocity by metres per second)
+    /// is not counted a second time through the shift. The lever-arm term uses the body
     /// rate of the last IMU interval.
     pub fn velocity(
         &mut self,
@@ -197,9 +221,11 @@ where
             raw_rate: self.last_rate,
             cov: *cov,
         };
+        let before = self.filter.state().nav.vel;
         let u = self
             .filter
             .update_gated(&m, &nalgebra::SVector::zeros(), max_nis)?;
+        self.follow_correction(&before);
         match u {
             Update::Applied(_) => self.counts.velocity_used += 1,
             Update::Rejected(_) => self.counts.velocity_rejected += 1,
@@ -214,8 +240,12 @@ where
         m: &M,
         max_nis: f64,
     ) -> Result<Update<K>, FilterError> {
-        self.filter
-            .update_gated(m, &nalgebra::SVector::zeros(), max_nis)
+        let before = self.filter.state().nav.vel;
+        let u = self
+            .filter
+            .update_gated(m, &nalgebra::SVector::zeros(), max_nis)?;
+        self.follow_correction(&before);
+        Ok(u)
     }
 
     /// The raw body rate of the last IMU interval, rad/s.
@@ -227,7 +257,10 @@ where
     /// Replaces the estimate and its covariance (a heading alignment, a
     /// restart); on error nothing changes.
     pub fn reset(&mut self, x: InsState, p: Cov<D>) -> Result<(), FilterError> {
-        self.filter.reset(x, p)
+        let before = self.filter.state().nav.vel;
+        self.filter.reset(x, p)?;
+        self.follow_correction(&before);
+        Ok(())
     }
 
     /// The estimate.
