@@ -116,7 +116,9 @@ where
     }
 
     /// The estimated velocity at `t` within the kept history (linear
-    /// between the kept steps), or `None` when `t` is older.
+    /// between the kept steps), or `None` when `t` is older than the kept
+    /// history. Before the navigator's start it is the velocity it started
+    /// with (nothing moved it before).
     #[must_use]
     pub fn velocity_at(&self, t: f64) -> Option<Vector3<f64>> {
         let now = self.filter.state().nav.vel;
@@ -126,6 +128,10 @@ where
         let mut later = (self.t, now);
         for k in 0..HISTORY {
             let (tk, vk) = self.history[(self.head + HISTORY - k) % HISTORY];
+            if tk == f64::NEG_INFINITY {
+                // Not yet filled: `later` is the start.
+                return Some(later.1);
+            }
             if tk <= t {
                 let (tl, vl) = later;
                 let a = if tl > tk { (t - tk) / (tl - tk) } else { 0.0 };

@@ -96,3 +96,45 @@ fn a_late_velocity_does_not_count_the_position_updates_correction_again() {
     );
     assert!(late.norm() < 0.05, "{late:?}");
 }
+
+#[test]
+fn a_late_velocity_right_after_the_start_refers_to_the_start() {
+    let noise = ImuNoise {
+        gyro: TriadNoise {
+            density: Vector3::repeat(1e-4),
+            bias_markov: None,
+            bias_walk: Vector3::zeros(),
+            bias_sigma: Vector3::repeat(1e-4),
+            scale_sigma: Vector3::repeat(1e-3),
+        },
+        accel: TriadNoise {
+            density: Vector3::repeat(1e-3),
+            bias_markov: None,
+            bias_walk: Vector3::zeros(),
+            bias_sigma: Vector3::repeat(1e-2),
+            scale_sigma: Vector3::repeat(1e-3),
+        },
+    };
+    let x0 = InsState::new(sins_strapdown::mechanization::wgs84::EarthNav {
+        pos: Geodetic::from_degrees(40.0, -105.0, 1600.0),
+        vel: Vector3::new(3.0, 4.0, 0.0),
+        att: nalgebra::UnitQuaternion::identity(),
+    });
+    let p0 = initial_covariance::<15>(
+        &Vector3::repeat(0.1),
+        &Vector3::repeat(1.0),
+        &Vector3::repeat(0.01),
+        &noise,
+    );
+    let nav = Navigator::new(
+        Ekf::new(x0, p0).unwrap(),
+        Mechanization::default(),
+        noise,
+        Vector3::zeros(),
+        10.0,
+        0.01,
+    );
+    // Nothing propagated yet: any earlier time is the start's velocity.
+    assert_eq!(nav.velocity_at(9.875), Some(x0.nav.vel));
+    assert_eq!(nav.velocity_at(10.0), Some(x0.nav.vel));
+}
