@@ -97,22 +97,38 @@ where
         self.history[self.head] = (self.t, self.filter.state().nav.vel);
     }
 
-    /// Keeps the history on the corrected trajectory: an update that moved
-    /// the velocity from `before` moves every kept velocity by the same
+    /// `change` (an update or a reset) with the history kept on the
+    /// corrected trajectory: a change that moved the velocity moves every
+    /// kept velocity by the same
     /// `δv` (over the history's span of a second the correction is the same
     /// to first order), so that a later velocity's latency shift
     /// `v̂(t) − v̂(t − latency)` is the propagation's alone and not this
     /// update's correction counted again.
-    fn follow_correction(&mut self, before: &Vector3<f64>) {
+    fn following<R>(
+        &mut self,
+        change: impl FnOnce(&mut F) -> Result<R, FilterError>,
+    ) -> Result<R, FilterError> {
+        let before = self.filter.state().nav.vel;
+        let r = change(&mut self.filter)?;
         let dv = self.filter.state().nav.vel - before;
-        if dv == Vector3::zeros() {
-            return;
-        }
-        for (t, v) in &mut self.history {
-            if t.is_finite() {
-                *v += dv;
+        if dv != Vector3::zeros() {
+            for (t, v) in &mut self.history {
+                if t.is_finite() {
+                    *v += dv;
+                }
             }
         }
+        Ok(r)
+    }
+
+    /// A measurement with `z = 0` (the models give the residual), gated at
+    /// `max_nis`, the kept velocities following its correction.
+    fn gated<M: Measurement<InsState, D, K>, const K: usize>(
+        &mut self,
+        m: &M,
+        max_nis: f64,
+    ) -> Result<Update<K>, FilterError> {
+        self.following(|f| f.update_gated(m, &nalgebra::SVector::zeros(), max_nis))
     }
 
     /// The estimated velocity at `t` within the kept history (linear
@@ -178,11 +194,7 @@ where
             lever: self.lever,
             cov: *cov,
         };
-        let before = self.filter.state().nav.vel;
-        let u = self
-            .filter
-            .update_gated(&m, &nalgebra::SVector::zeros(), max_nis)?;
-        self.follow_correction(&before);
+        let u = self.gated(&m, max_nis)?;
         match u {
             Update::Applied(_) => self.counts.position_used += 1,
             Update::Rejected(_) => self.counts.position_rejected += 1,
@@ -227,11 +239,7 @@ where
             raw_rate: self.last_rate,
             cov: *cov,
         };
-        let before = self.filter.state().nav.vel;
-        let u = self
-            .filter
-            .update_gated(&m, &nalgebra::SVector::zeros(), max_nis)?;
-        self.follow_correction(&before);
+        let u = self.gated(&m, max_nis)?;
         match u {
             Update::Applied(_) => self.counts.velocity_used += 1,
             Update::Rejected(_) => self.counts.velocity_rejected += 1,
@@ -246,12 +254,7 @@ where
         m: &M,
         max_nis: f64,
     ) -> Result<Update<K>, FilterError> {
-        let before = self.filter.state().nav.vel;
-        let u = self
-            .filter
-            .update_gated(m, &nalgebra::SVector::zeros(), max_nis)?;
-        self.follow_correction(&before);
-        Ok(u)
+        self.gated(m, max_nis)
     }
 
     /// The raw body rate of the last IMU interval, rad/s.
@@ -263,10 +266,7 @@ where
     /// Replaces the estimate and its covariance (a heading alignment, a
     /// restart); on error nothing changes.
     pub fn reset(&mut self, x: InsState, p: Cov<D>) -> Result<(), FilterError> {
-        let before = self.filter.state().nav.vel;
-        self.filter.reset(x, p)?;
-        self.follow_correction(&before);
-        Ok(())
+        self.following(|f| f.reset(x, p))
     }
 
     /// The estimate.

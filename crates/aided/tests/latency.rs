@@ -10,6 +10,21 @@ use sins_strapdown::mechanization::wgs84::Mechanization;
 use sins_strapdown::trajectory::earth::{EarthTruth, MotionStart, Profile, ProfileSegment};
 use sins_ukf::Ekf;
 
+/// What the filter assumes of the IMU: a MEMS grade.
+fn mems() -> ImuNoise {
+    let triad = |density: f64, bias: f64| TriadNoise {
+        density: Vector3::repeat(density),
+        bias_markov: Some((Vector3::repeat(bias), 300.0)),
+        bias_walk: Vector3::zeros(),
+        bias_sigma: Vector3::repeat(10.0 * bias),
+        scale_sigma: Vector3::repeat(1e-3),
+    };
+    ImuNoise {
+        gyro: triad(1e-4, 1e-5),
+        accel: triad(1e-3, 1e-3),
+    }
+}
+
 /// The EKF after 10 s of free inertial navigation from a 0.6 m/s velocity
 /// error on a straight, steady drive, then one GNSS epoch: the exact
 /// antenna position, then the exact antenna velocity given as referring to
@@ -29,17 +44,7 @@ fn epoch_after_coasting(latency: f64) -> (Vector3<f64>, Vector3<f64>) {
         roll_pitch_yaw: Vector3::new(0.0, 0.0, 0.7),
     };
     let mut truth = EarthTruth::new(&profile, &start);
-    let triad = |density: f64, bias: f64| TriadNoise {
-        density: Vector3::repeat(density),
-        bias_markov: Some((Vector3::repeat(bias), 300.0)),
-        bias_walk: Vector3::zeros(),
-        bias_sigma: Vector3::repeat(10.0 * bias),
-        scale_sigma: Vector3::repeat(1e-3),
-    };
-    let noise = ImuNoise {
-        gyro: triad(1e-4, 1e-5),
-        accel: triad(1e-3, 1e-3),
-    };
+    let noise = mems();
     let lever = Vector3::new(0.0, -0.05, -0.65);
     let dt = 0.01;
     let p0 = initial_covariance::<15>(
@@ -99,22 +104,7 @@ fn a_late_velocity_does_not_count_the_position_updates_correction_again() {
 
 #[test]
 fn a_late_velocity_right_after_the_start_refers_to_the_start() {
-    let noise = ImuNoise {
-        gyro: TriadNoise {
-            density: Vector3::repeat(1e-4),
-            bias_markov: None,
-            bias_walk: Vector3::zeros(),
-            bias_sigma: Vector3::repeat(1e-4),
-            scale_sigma: Vector3::repeat(1e-3),
-        },
-        accel: TriadNoise {
-            density: Vector3::repeat(1e-3),
-            bias_markov: None,
-            bias_walk: Vector3::zeros(),
-            bias_sigma: Vector3::repeat(1e-2),
-            scale_sigma: Vector3::repeat(1e-3),
-        },
-    };
+    let noise = mems();
     let x0 = InsState::new(sins_strapdown::mechanization::wgs84::EarthNav {
         pos: Geodetic::from_degrees(40.0, -105.0, 1600.0),
         vel: Vector3::new(3.0, 4.0, 0.0),

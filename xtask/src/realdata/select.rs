@@ -68,10 +68,6 @@ fn lookup<'a>(t: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
     key.split('.').try_fold(t, |v, part| v.get(part))
 }
 
-fn show(v: &toml::Value) -> String {
-    v.to_string()
-}
-
 /// Whether the candidate passes the rule's consistency floor.
 fn eligible(t: &Tried, floor: f64) -> bool {
     t.inside >= floor
@@ -112,10 +108,7 @@ pub fn select(root: &Path) -> Result<()> {
         let Some(s) = run.summary.scores else {
             bail!("{}: no truth to score against", path.display());
         };
-        let named: Vec<String> = set
-            .iter()
-            .map(|(k, v)| format!("{k} = {}", show(v)))
-            .collect();
+        let named: Vec<String> = set.iter().map(|(k, v)| format!("{k} = {v}")).collect();
         eprintln!(
             "  {}: worst {:.2} m, inside 3σ {:.1} %",
             named.join(", "),
@@ -179,13 +172,14 @@ fn markdown(
         Some(p) => {
             let _ = writeln!(s, "**The pick:**\n");
             for (k, v) in &p.set {
-                let now = lookup(file, k).map_or_else(|| "not set".to_owned(), show);
+                let now =
+                    lookup(file, k).map_or_else(|| "not set".to_owned(), toml::Value::to_string);
                 let verdict = if lookup(file, k) == Some(v) {
                     "the scenario holds it".to_owned()
                 } else {
                     format!("**the scenario has {now}**")
                 };
-                let _ = writeln!(s, "- `{k}` = `{}` ({verdict})", show(v));
+                let _ = writeln!(s, "- `{k}` = `{v}` ({verdict})");
             }
             let _ = writeln!(
                 s,
@@ -208,7 +202,7 @@ fn markdown(
     );
     let _ = writeln!(s, "|{}---|---|---|---|---|", "---|".repeat(keys.len()));
     for t in tried {
-        let vals: Vec<String> = keys.iter().map(|k| show(&t.set[*k])).collect();
+        let vals: Vec<String> = keys.iter().map(|k| t.set[*k].to_string()).collect();
         let _ = writeln!(
             s,
             "| {} | {:.3} | {:.2} | {:.2} | {:.1} % | {} |",
