@@ -21,6 +21,46 @@ pub fn level(f: &Vector3<f64>) -> (f64, f64) {
     ((-f.y).atan2(-f.z), f.x.atan2(f.y.hypot(f.z)))
 }
 
+/// Roll and pitch (rad) of a *moving* vehicle from its mean specific force
+/// `f` (body axes, m/s²), its acceleration `a_n` over the same interval
+/// (NED, m/s², from the GNSS velocity) and its heading `yaw` (rad, from the
+/// GNSS course).
+///
+/// `f = C_bⁿᵀ (a_n − g_n)`, so `f − C_bⁿᵀ a_n` is what the body would read
+/// at rest: [`level`] of it. `C_bⁿ` needs the roll and pitch sought, so the
+/// two are found by fixed-point iteration from [`level`] of `f`; each step
+/// shrinks the error by about `|a_n| / g`, and the loop stops when a step
+/// moves neither angle by more than 1e-13 rad (at most 60 steps, which
+/// reach that for accelerations below about 0.6 g). As at rest, the error is
+/// about the horizontal accelerometer bias over `g`, plus the acceleration's
+/// error over `g`.
+///
+/// ```
+/// use nalgebra::{UnitQuaternion, Vector3};
+/// // Braking at 3 m/s² while turning (2 m/s² to the right), rolled 4°,
+/// // pitched −2°, heading 120°.
+/// let (roll, pitch, yaw) = (4f64.to_radians(), -2f64.to_radians(), 120f64.to_radians());
+/// let c = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+/// let a_n = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw) * Vector3::new(-3.0, 2.0, 0.0);
+/// let f = c.inverse() * (a_n - Vector3::new(0.0, 0.0, 9.8));
+/// let (r, p) = sins_aided::init::level_in_motion(&f, &a_n, yaw);
+/// assert!((r - roll).abs() < 1e-12 && (p - pitch).abs() < 1e-12);
+/// ```
+#[must_use]
+pub fn level_in_motion(f: &Vector3<f64>, a_n: &Vector3<f64>, yaw: f64) -> (f64, f64) {
+    let (mut roll, mut pitch) = level(f);
+    for _ in 0..60 {
+        let c = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+        let (r, p) = level(&(f - c.inverse() * a_n));
+        let moved = (r - roll).abs().max((p - pitch).abs());
+        (roll, pitch) = (r, p);
+        if moved <= 1e-13 {
+            break;
+        }
+    }
+    (roll, pitch)
+}
+
 /// The gyro biases (rad/s) from the mean rate `w` of a vehicle at rest with
 /// roll and pitch known: the mean minus the Earth rate's vertical part
 /// (`ω_ie sin φ` about the local up axis, projected into the body). The

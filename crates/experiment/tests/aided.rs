@@ -762,3 +762,137 @@ fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
         r.warnings
     );
 }
+
+/// SIM's drive already moving when the logs begin (10 m/s), speeding up
+/// at 1 m/s² and turning at 10 °/s (1.8 m/s² sideways) through its first
+/// 20 s: no standing period to level in.
+fn moving() -> String {
+    let s = SIM
+        .replace(
+            "yaw_deg = -6.0",
+            "yaw_deg = -6.0\nvelocity_body_mps = [10.0, 0.0, 0.0]",
+        )
+        .replace(
+            "    { duration_s = 20.0 },\n    { duration_s = 8.0",
+            "    { duration_s = 20.0, accel_body_mps2 = [1.0, 0.0, 0.0], euler_rate_dps = [0.0, 0.0, 10.0] },\n    { duration_s = 8.0",
+        );
+    assert_eq!(s.matches("velocity_body_mps").count(), 1);
+    assert_eq!(s.matches("euler_rate_dps = [0.0, 0.0, 10.0]").count(), 1);
+    s
+}
+
+/// The truth's roll, pitch and yaw (degrees) at the GPS time `t_gps`.
+fn truth_attitude(dir: &Path, t_gps: f64) -> [f64; 3] {
+    let text = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (tc, r, p, y) = (
+        col("t_gps_s"),
+        col("roll_deg"),
+        col("pitch_deg"),
+        col("yaw_deg"),
+    );
+    let row: Vec<f64> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap())
+                .collect::<Vec<f64>>()
+        })
+        .min_by(|a, b| (a[tc] - t_gps).abs().total_cmp(&(b[tc] - t_gps).abs()))
+        .unwrap();
+    assert!((row[tc] - t_gps).abs() < 1e-6, "no truth row at {t_gps}");
+    [row[r], row[p], row[y]]
+}
+
+#[test]
+fn a_log_that_starts_moving_is_aligned_in_motion() {
+    // Exact IMU, GNSS to a millimetre and a mm/s: what is left is the
+    // levelling's own error. Not turning the window's specific force with
+    // the gyros into the last body frame would cost about 0.9° here (half
+    // the window's 10° turn of the 1.8 m/s² sideways), not removing the
+    // GNSS acceleration about 10°.
+    let exact = moving()
+        .replace("preset = \"adis16488\"", "preset = \"ideal\"")
+        .replace("sigma_horizontal_m = 0.02", "sigma_horizontal_m = 0.001")
+        .replace("sigma_vertical_m = 0.04", "sigma_vertical_m = 0.001")
+        .replace("sigma_velocity_mps = 0.03", "sigma_velocity_mps = 0.001");
+    let dir = temp("motion");
+    simulate_from(&dir.0, &exact);
+    // The filter assumes the MEMS part's errors, as on a real log.
+    let r = run(&dir.0, &aided_text_from(&moving(), "ekf", "")).unwrap();
+    let s = &r.summary.start;
+    assert_eq!(s.method, "motion", "{s:?}");
+    assert_eq!(s.heading, "course");
+    assert_eq!(s.static_s, 0.0);
+    assert!(s.gyrocompass_sigma_deg.is_none());
+    // The first epoch with one a second before it inside the IMU log
+    // (whose first sample ends at 0.01 s, after the epoch at 0).
+    assert!((s.t_s - 1.25).abs() < 1e-9, "{}", s.t_s);
+    assert!(
+        r.warnings.iter().any(|w| w.contains("aligned in motion")),
+        "{:?}",
+        r.warnings
+    );
+    let [roll, pitch, yaw] = truth_attitude(&dir.0, s.t_gps_s);
+    let err = [
+        s.roll_deg - roll,
+        s.pitch_deg - pitch,
+        s.yaw_deg.unwrap() - yaw,
+    ];
+    eprintln!("in-motion start against the truth: roll, pitch, yaw errors {err:?}°");
+    // The GNSS velocity's 1 mm/s noise over the 1 s window is 0.008° of
+    // tilt (1σ); the bound is six of those.
+    assert!(err[0].abs() < 0.05 && err[1].abs() < 0.05, "{err:?}");
+    assert!(err[2].abs() < 0.05, "{err:?}");
+    // Asked for, the same start and no warning.
+    let m = run(
+        &dir.0,
+        &aided_text_from(&moving(), "ekf", "[aided]\nstart = \"motion\"\n"),
+    )
+    .unwrap();
+    assert_eq!(m.summary.start.method, "motion");
+    assert_eq!(m.summary.start.roll_deg, s.roll_deg);
+    assert!(m.warnings.iter().all(|w| !w.contains("aligned in motion")));
+    // Every epoch inside the IMU log withheld: no window to level in, and
+    // the error says why the static alignment was not made either.
+    let blind = aided_text_from(&moving(), "ekf", "").replace(
+        "start_s = 30.0\nlength_s = 15.0\nperiod_s = 30.0\nend_margin_s = 10.0",
+        "list = [[0.1, 151.0]]",
+    );
+    assert!(blind.contains("list = [[0.1, 151.0]]"));
+    let e = run(&dir.0, &blind).unwrap_err();
+    assert!(
+        e.contains("cannot be seen standing") && e.contains("in-motion alignment"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_in_motion_start_is_consistent_with_every_sensor_error() {
+    // The moving drive with the MEMS part's every error (turn-on biases of
+    // up to 0.2 °/s and 16 mg, none known at the start): the start's
+    // covariance must hold them, so the withheld epochs stay inside 3σ.
+    let dir = temp("motion-all");
+    simulate_from(&dir.0, &moving());
+    let r = run(&dir.0, &aided_text_from(&moving(), "ekf", "")).unwrap();
+    let (s, x) = (&r.summary, r.summary.scores.as_ref().unwrap());
+    assert_eq!(s.start.method, "motion");
+    eprintln!(
+        "in motion: outage-end median {:.3} m, max {:.3} m, inside 3σ {:.3}, position NIS {:.2}",
+        x.end_h_median_m, x.end_h_max_m, x.inside_3sigma, s.nis.position_mean
+    );
+    assert_eq!(x.outages, 4);
+    assert!(x.inside_3sigma > 0.9, "{}", x.inside_3sigma);
+    assert!(x.end_h_max_m < 6.0, "{}", x.end_h_max_m);
+    assert!(
+        (2.25..3.75).contains(&s.nis.position_mean),
+        "{}",
+        s.nis.position_mean
+    );
+    let [roll, pitch, _] = truth_attitude(&dir.0, s.start.t_gps_s);
+    // The tilt's error is the horizontal accelerometer bias over g: the
+    // ADIS16488's turn-on bias is 16 mg at most, 0.92°.
+    let (dr, dp) = (s.start.roll_deg - roll, s.start.pitch_deg - pitch);
+    assert!(dr.abs() < 1.0 && dp.abs() < 1.0, "{dr} {dp}");
+}

@@ -111,3 +111,76 @@ fn the_stationarity_detector_finds_the_drives_stops_and_not_its_driving() {
         }
     }
 }
+
+#[test]
+fn the_drive_cut_to_start_moving_is_aligned_in_motion() {
+    // The GNSS log from 300 s on, when the car drives at 16 m/s: the IMU log
+    // still starts 300 s earlier, but the filter can only start where the
+    // GNSS starts, so there is no standing period to level in.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data/drive_0708");
+    let pos = std::fs::read_to_string(root.join("gnss_1934_sf.pos")).unwrap();
+    let (head, body): (Vec<&str>, Vec<&str>) = pos.lines().partition(|l| l.starts_with('%'));
+    let dir = std::env::temp_dir().join(format!("sins-drive-cut-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cut = dir.join("gnss_from_300s.pos");
+    let kept: Vec<&str> = head
+        .into_iter()
+        .chain(body.into_iter().skip(1200))
+        .collect();
+    std::fs::write(&cut, kept.join("\n") + "\n").unwrap();
+    let text = format!(
+        "base = {:?}\n[log]\ngnss = {:?}\n",
+        config().display().to_string(),
+        cut.display().to_string()
+    );
+    std::fs::write(dir.join("cut.toml"), text).unwrap();
+    let sc = Scenario::from_file(&dir.join("cut.toml")).unwrap();
+    let run = navigate_aided(&sc, AidedOptions::default());
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = run.unwrap();
+    let s = &run.summary;
+    assert_eq!(s.start.method, "motion", "{:?}", s.start);
+    assert!(
+        run.warnings
+            .iter()
+            .any(|w| w.contains("moves at the start"))
+    );
+    assert!(s.start.yaw_speed_mps.unwrap() > 10.0);
+    // Against the whole drive's forward solution at the same time (the
+    // filter 300 s into its run): tilt within the accelerometers' turn-on
+    // bias over g (30 mg, 1.7°, in the scenario), heading within a degree.
+    let whole = navigate_aided(
+        &Scenario::from_file(&config()).unwrap(),
+        AidedOptions::default(),
+    )
+    .unwrap();
+    let mut lines = whole.nav.lines();
+    let cols: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| cols.iter().position(|c| *c == n).unwrap();
+    let row: Vec<f64> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect::<Vec<f64>>()
+        })
+        .find(|r| (r[col("t_gps_s")] - s.start.t_gps_s).abs() < 1e-3)
+        .expect("the whole run has a row at the cut run's start");
+    let d = [
+        s.start.roll_deg - row[col("roll_deg")],
+        s.start.pitch_deg - row[col("pitch_deg")],
+        s.start.yaw_deg.unwrap() - row[col("yaw_deg")],
+    ];
+    eprintln!("in-motion start against the whole drive's filter: roll, pitch, yaw {d:?}°");
+    assert!(d[0].abs() < 1.7 && d[1].abs() < 1.7, "{d:?}");
+    assert!(d[2].abs() < 1.0, "{d:?}");
+    // And it navigates: the outages of the cut log (their own schedule,
+    // from its first epoch) end at metres.
+    let x = s.scores.as_ref().unwrap();
+    eprintln!(
+        "cut drive: outage-end median {:.2} m, max {:.2} m over {} outages, inside 3σ {:.3}",
+        x.end_h_median_m, x.end_h_max_m, x.outages, x.inside_3sigma
+    );
+    assert!(x.outages >= 4);
+    assert!(x.end_h_median_m < 3.0, "{}", x.end_h_median_m);
+    assert!(x.inside_3sigma > 0.9, "{}", x.inside_3sigma);
+}

@@ -34,7 +34,7 @@ use self::raw::ScenarioSpec;
 pub(crate) use self::settings::FilterSettings;
 pub use self::settings::{
     AidedFilter, AidedStart, AidingSettings, Constraints, EarthSettings, GnssSettings, LogSettings,
-    Nhc, NoisePath, Still, TruthMode,
+    Nhc, NoisePath, StartMethod, Still, TruthMode,
 };
 use self::validate::Problems;
 use crate::error::ScenarioError;

@@ -196,8 +196,9 @@ pub struct LogSettings {
 /// How an aided filter starts (`[aided]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AidedStart {
-    /// Align on the log, or start from the truth.
-    pub from_truth: bool,
+    /// Align at rest (in motion if the log starts moving), in motion, or
+    /// from the truth.
+    pub method: StartMethod,
     /// Standing below this GNSS speed, m/s.
     pub static_speed_mps: f64,
     /// Heading from the course above this speed, m/s.
@@ -211,6 +212,19 @@ pub struct AidedStart {
     /// Fine alignment over the last this many seconds of the standing
     /// period (0: none).
     pub fine_align_s: f64,
+}
+
+/// How an aided filter starts on a log (`aided.start`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StartMethod {
+    /// `"align"`: levelling over the first standing period; in motion when
+    /// the log does not start with one.
+    Align,
+    /// `"motion"`: in motion, at the first visible GNSS epoch faster than
+    /// `aided.yaw_speed_mps`, whether the vehicle stood before or not.
+    Motion,
+    /// `"truth"`: the truth at the first GNSS epoch it covers.
+    Truth,
 }
 
 /// The aided filter of an Earth-mode scenario.

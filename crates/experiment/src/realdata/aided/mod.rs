@@ -28,7 +28,13 @@
 //!    velocity's σ over the speed and `aided.course_sigma_deg`, and the
 //!    gyro biases lose the horizontal Earth rate of the standing period's
 //!    heading now known, less that of heading 0
-//!    ([`sins_aided::init::horizontal_earth_rate`]). With `"truth"` the
+//!    ([`sins_aided::init::horizontal_earth_rate`]). A log that does not
+//!    start with such a period, or `aided.start = "motion"`, is aligned in
+//!    motion: at the first visible epoch faster than `aided.yaw_speed_mps`
+//!    with another [`MOTION_WINDOW_S`] to twice that before it, roll and
+//!    pitch from the IMU's mean specific force over that window less the
+//!    GNSS acceleration ([`sins_aided::init::level_in_motion`]), the
+//!    heading from the course, the biases unknown. With `"truth"` the
 //!    filter starts from the truth at the first epoch it covers.
 //! 2. **Filter**: each IMU interval is one prediction (split at every GNSS
 //!    epoch inside it, the increments divided in proportion, so updates
@@ -47,10 +53,12 @@
 
 mod constraints;
 mod inputs;
+mod motion;
 mod output;
 mod report;
 mod run;
 mod runner;
+mod sampler;
 mod smooth;
 mod start;
 
@@ -69,6 +77,11 @@ use crate::scenario::Scenario;
 
 /// The shortest standing period an alignment accepts, s.
 pub const MIN_STATIC_S: f64 = 1.0;
+/// The window of an in-motion alignment, s: the GNSS acceleration over it
+/// (the velocity's change) and the IMU's mean specific force over it level
+/// the start (at least this long, at most twice; the GNSS velocity's noise
+/// over 1 s is a few cm/s², a few hundredths of a degree of tilt).
+pub const MOTION_WINDOW_S: f64 = 1.0;
 /// The heading's σ before it is known, rad (a uniform angle has σ = π/√3;
 /// the filter only needs it large: at rest the heading does not couple).
 pub const UNKNOWN_YAW_SIGMA: f64 = 1.8;

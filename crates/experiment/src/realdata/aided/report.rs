@@ -82,7 +82,7 @@ pub struct AidedSummary {
 /// How the filter started.
 #[derive(Clone, Debug, Serialize)]
 pub struct StartSummary {
-    /// `align` or `truth`.
+    /// `align` (at rest), `motion` or `truth`.
     pub method: String,
     /// GPS time of the filter's first epoch, s.
     pub t_gps_s: f64,

@@ -12,13 +12,15 @@ use sins_ukf::{Cov, Filter, Manifold, Measurement, Process};
 use super::constraints::StillState;
 use super::input;
 use super::inputs::{self, Clock, Epoch};
+use super::motion;
 use super::report::{
     AidedRun, AidedSummary, CountSummary, EpochError, EpochResult, NisSummary, StartSummary,
     StillSummary, score,
 };
 use super::runner::{Runner, Standing, YawInfo};
+use super::sampler::{self, Sampler};
 use super::smooth::{Smoothing, smooth_outputs};
-use super::start::{self, Heading, Method, Sampler};
+use super::start::{self, Heading, Method};
 use crate::realdata::LogRunError;
 use crate::scenario::{AidedFilter, EarthSettings, Scenario};
 
@@ -78,14 +80,18 @@ where
     let wall = Instant::now();
     let mut warnings = Vec::new();
     let mut inp = inputs::read(earth, &mut warnings)?;
-    let (start_idx, method) = start::choose(earth, &mut inp)?;
+    let (start_idx, method) = start::choose(earth, &mut inp, &mut warnings)?;
     let t_start = inp.epochs[start_idx].t;
     let clock = inp.clock;
     let (last_gnss, imu_first) = (inp.last_gnss, inp.imu_first);
     let truth = inp.truth.take();
     let mut sampler = Sampler::new(inp.imu, earth);
     let dt = sampler.dt();
-    let pre = start::read_to_start(&mut sampler, imu_first.max(0.0), t_start)?;
+    let from = match method {
+        Method::Motion { from } => inp.epochs[from].t,
+        _ => imu_first.max(0.0),
+    };
+    let pre = sampler::read_to_start(&mut sampler, from, t_start)?;
     let Some((first_inc, first_t, first_odo)) = pre.carry else {
         return Err(input(format!(
             "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s GPS: \
@@ -99,7 +105,7 @@ where
         )));
     };
     let (x0, p0, found, static_s, heading) =
-        start_state::<D>(earth, af, &inp.epochs[start_idx], &pre, method)?;
+        start_state::<D>(earth, af, &inp.epochs, start_idx, &pre, method)?;
     let filter = make(x0, p0).map_err(|e| input(format!("the filter could not start: {e}")))?;
     let nav = Navigator::<F, D>::new(
         filter,
@@ -111,35 +117,10 @@ where
     );
     let mut r = Runner::new(earth, af, &inp.epochs, nav, clock, truth, dt);
     r.rate_imu = rate_imu;
-    r.align_start = matches!(method, Method::Align { .. });
-    if let Method::Align { fine_until, .. } = method {
-        r.fine_until = fine_until;
-    }
-    r.yaw_known = matches!(method, Method::Truth(_)) || heading.is_some_and(|h| h.compass);
-    if matches!(method, Method::Align { .. }) && !r.yaw_known {
-        r.standing = Some(Standing {
-            roll: found.roll,
-            pitch: found.pitch,
-            lat: inp.epochs[start_idx].rec.pos.lat,
-            turned: 0.0,
-        });
-    }
-    r.next = start_idx + 1;
+    configure(&mut r, method, heading, &found, start_idx);
     r.epoch(start_idx, true)?;
     r.interval(first_inc, first_t, first_odo)?;
-    let mut since_check = 0u32;
-    while r.next < r.epochs.len() {
-        let Some(next) = sampler.next() else { break };
-        let (_, t, inc, odo) = next?;
-        r.interval(inc, t, odo)?;
-        since_check += 1;
-        if since_check == 4096 {
-            since_check = 0;
-            if crate::stop::requested() {
-                return Err(LogRunError::Interrupted { t_s: t });
-            }
-        }
-    }
+    drive(&mut r, &mut sampler)?;
     end_warnings(&r, &sampler, earth, &mut warnings);
     let still = r.still.take().map(|mut st| {
         if let Some(t0) = st.since {
@@ -152,12 +133,6 @@ where
     let forward_scores = smoothed
         .as_ref()
         .and_then(|(_, fw, _)| score(fw, &inp.windows, &clock, r.truth.is_some()).1);
-    let bounds = (
-        chi2_quantile_exact(0.025, 3.0),
-        chi2_quantile_exact(0.975, 3.0),
-    );
-    let (pm, pi) = nis_stats(&r.pos_nis, bounds);
-    let (vm, vi) = nis_stats(&r.vel_nis, bounds);
     let summary = AidedSummary {
         scenario: sc.name().to_owned(),
         filter: af.kind.name().to_owned(),
@@ -172,13 +147,7 @@ where
             zaru_sigma_dps: s.zaru_sigma.to_degrees(),
             periods_s: s.periods.iter().map(|(a, b)| [*a, *b]).collect(),
         }),
-        nis: NisSummary {
-            position_mean: pm,
-            position_inside_95: pi,
-            velocity_mean: vm,
-            velocity_inside_95: vi,
-            bounds_95: [bounds.0, bounds.1],
-        },
+        nis: nis_summary(&r.pos_nis, &r.vel_nis),
         smoothed: smoothed.is_some(),
         backward_s: smoothed.as_ref().map(|s| s.2),
         smoother_nodes: r.nav.filter().nodes(),
@@ -204,18 +173,103 @@ where
     })
 }
 
+/// How the runner starts: whether the start epoch's fix is the
+/// alignment's, the fine alignment's end, whether the heading is known
+/// (and, in motion, how the course set it), and a standing period's
+/// attitude for the heading reset to come.
+fn configure<F, const D: usize>(
+    r: &mut Runner<'_, F, D>,
+    method: Method,
+    heading: Option<Heading>,
+    found: &StaticAlignment,
+    start_idx: usize,
+) {
+    let e = r.epochs[start_idx];
+    r.align_start = matches!(method, Method::Align { .. } | Method::Motion { .. });
+    if let Method::Align { fine_until, .. } = method {
+        r.fine_until = fine_until;
+    }
+    r.yaw_known = matches!(method, Method::Truth(_) | Method::Motion { .. })
+        || heading.is_some_and(|h| h.compass);
+    if let (Method::Motion { .. }, Some(h)) = (method, heading) {
+        r.yaw = Some((e.t, e.course, h.sigma, e.speed));
+    }
+    if matches!(method, Method::Align { .. }) && !r.yaw_known {
+        r.standing = Some(Standing {
+            roll: found.roll,
+            pitch: found.pitch,
+            lat: e.rec.pos.lat,
+            turned: 0.0,
+        });
+    }
+    r.next = start_idx + 1;
+}
+
+/// The filter over the rest of the IMU log, until the last GNSS epoch; a
+/// stop request (Ctrl-C) is honoured every 4096 samples.
+fn drive<F, const D: usize>(
+    r: &mut Runner<'_, F, D>,
+    sampler: &mut Sampler,
+) -> Result<(), LogRunError>
+where
+    InsState: Manifold<D>,
+    F: Filter<InsState, D> + Smoothing<D>,
+    for<'b> InsProcess<'b>: Process<InsState, D>,
+    GnssPosition: Measurement<InsState, D, 3>,
+    GnssVelocity: Measurement<InsState, D, 3>,
+    NonHolonomic: Measurement<InsState, D, 2>,
+    ZeroVelocity: Measurement<InsState, D, 3>,
+    ZeroRate: Measurement<InsState, D, 3>,
+    Odometer: Measurement<InsState, D, 1>,
+{
+    let mut since_check = 0u32;
+    while r.next < r.epochs.len() {
+        let Some(next) = sampler.next() else { break };
+        let (_, t, inc, odo) = next?;
+        r.interval(inc, t, odo)?;
+        since_check += 1;
+        if since_check == 4096 {
+            since_check = 0;
+            if crate::stop::requested() {
+                return Err(LogRunError::Interrupted { t_s: t });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The position and velocity NIS: means and the fractions inside the
+/// two-sided 95 % χ²(3) interval.
+fn nis_summary(pos: &[f64], vel: &[f64]) -> NisSummary {
+    let bounds = (
+        chi2_quantile_exact(0.025, 3.0),
+        chi2_quantile_exact(0.975, 3.0),
+    );
+    let (pm, pi) = nis_stats(pos, bounds);
+    let (vm, vi) = nis_stats(vel, bounds);
+    NisSummary {
+        position_mean: pm,
+        position_inside_95: pi,
+        velocity_mean: vm,
+        velocity_inside_95: vi,
+        bounds_95: [bounds.0, bounds.1],
+    }
+}
+
 /// The filter's first estimate and covariance, what the start found, the
 /// standing time and (aligned) how the heading was found.
 fn start_state<const D: usize>(
     earth: &EarthSettings,
     af: &AidedFilter,
-    e_start: &Epoch,
-    pre: &start::ToStart,
+    epochs: &[Epoch],
+    start_idx: usize,
+    pre: &sampler::ToStart,
     method: Method,
 ) -> Result<(InsState, Cov<D>, StaticAlignment, f64, Option<Heading>), LogRunError>
 where
     InsState: Manifold<D>,
 {
+    let e_start = &epochs[start_idx];
     Ok(match method {
         Method::Align { static_s, .. } => {
             if pre.n == 0 {
@@ -225,6 +279,27 @@ where
             let (f, w) = (pre.sum_f / k, pre.sum_w / k);
             let (x, p, a, h) = start::align::<D>(earth, af, e_start, &f, &w, static_s)?;
             (x, p, a, static_s, Some(h))
+        }
+        Method::Motion { from } => {
+            if pre.n == 0 || pre.time <= 0.0 {
+                return Err(input(
+                    "no IMU sample inside the in-motion alignment's window",
+                ));
+            }
+            let w = pre.sum_w / pre.n as f64;
+            let (x, p, a, sigma) = motion::align_in_motion::<D>(
+                earth,
+                af,
+                epochs,
+                (start_idx, from),
+                &pre.turned_mean_f(),
+                &w,
+            )?;
+            let heading = Heading {
+                compass: false,
+                sigma,
+            };
+            (x, p, a, 0.0, Some(heading))
         }
         Method::Truth(x) => (
             x,
@@ -301,7 +376,9 @@ fn start_summary(
             Some(_) => "course",
         }
         .to_owned(),
-        gyrocompass_sigma_deg: heading.map(|h| h.sigma.to_degrees().min(180.0)),
+        gyrocompass_sigma_deg: heading
+            .filter(|_| matches!(method, Method::Align { .. }))
+            .map(|h| h.sigma.to_degrees().min(180.0)),
         yaw_t_s: yaw.map(|y| y.0),
         yaw_deg: yaw.map(|y| y.1.to_degrees()),
         yaw_sigma_deg: yaw.map(|y| y.2.to_degrees()),

@@ -1,5 +1,5 @@
 //! Where and how the filter starts: the standing period and its static
-//! alignment, or the truth; and the IMU's increments up to that point.
+//! alignment, in motion ([`super::motion`]), or the truth.
 
 use nalgebra::Vector3;
 use sins_aided::InsState;
@@ -9,15 +9,14 @@ use sins_aided::init::{
 };
 use sins_attitude::EulerAngles;
 use sins_earth::Site;
-use sins_logs::imu::{ImuKind, ImuRecord};
-use sins_strapdown::mechanization::wgs84::{EarthNav, Increment};
+use sins_strapdown::mechanization::wgs84::EarthNav;
 use sins_ukf::Cov;
 
-use super::inputs::{Epoch, ImuStream, Inputs, imu_name, position_cov, velocity_cov};
-use super::{MIN_STATIC_S, UNKNOWN_YAW_SIGMA, input};
-use crate::monte_carlo::earth::increment_of;
+use super::inputs::{Epoch, Inputs, imu_name, position_cov, velocity_cov};
+use super::motion::motion_start;
+use super::{MIN_STATIC_S, MOTION_WINDOW_S, UNKNOWN_YAW_SIGMA, input};
 use crate::realdata::LogRunError;
-use crate::scenario::{AidedFilter, EarthSettings};
+use crate::scenario::{AidedFilter, EarthSettings, StartMethod};
 
 /// How the filter starts.
 #[derive(Clone, Copy, Debug)]
@@ -31,6 +30,13 @@ pub(super) enum Method {
         /// then (`f64::NEG_INFINITY`: none).
         fine_until: f64,
     },
+    /// In motion: levelling from the specific force less the GNSS
+    /// acceleration over the window since the visible epoch of index
+    /// `from`, the heading from the start epoch's course.
+    Motion {
+        /// The window's first epoch.
+        from: usize,
+    },
     /// From the truth at the start epoch.
     Truth(InsState),
 }
@@ -40,46 +46,105 @@ impl Method {
     pub(super) fn name(&self) -> &'static str {
         match self {
             Self::Align { .. } => "align",
+            Self::Motion { .. } => "motion",
             Self::Truth(..) => "truth",
         }
     }
 }
 
 /// Chooses the start epoch: the end of the first standing period (visible
-/// epochs below the static speed) or the first epoch the truth covers.
+/// epochs below the static speed), the first epoch the truth covers, or
+/// the first where an in-motion alignment can be made ([`motion_start`]):
+/// with `aided.start = "motion"`, and with `"align"` when the log does not
+/// start with a standing period long enough to level (a warning says so).
 pub(super) fn choose(
     earth: &EarthSettings,
     inputs: &mut Inputs,
+    warnings: &mut Vec<String>,
 ) -> Result<(usize, Method), LogRunError> {
-    let epochs = &inputs.epochs;
-    let first = epochs
+    let first = inputs
+        .epochs
         .iter()
         .position(|e| e.t >= inputs.imu_first)
         .ok_or_else(|| input("no GNSS epoch lies inside the IMU log"))?;
-    if earth.start_mode.from_truth {
-        let tc = inputs
-            .truth
-            .as_mut()
-            .expect("validated: start = truth needs log.truth");
-        for (i, e) in epochs.iter().enumerate().skip(first) {
-            if let Some((pos, vel, att)) = tc.at(e.t)? {
-                let x = InsState::new(EarthNav { pos, vel, att });
-                return Ok((i, Method::Truth(x)));
-            }
+    match earth.start_mode.method {
+        StartMethod::Motion => in_motion(earth, &inputs.epochs, first, "aided.start = \"motion\""),
+        StartMethod::Truth => truth_start(inputs, first),
+        StartMethod::Align => {
+            let standing = standing_start(earth, &inputs.epochs, first, inputs.imu_first);
+            standing.or_else(|why| {
+                let (i, m) = in_motion(earth, &inputs.epochs, first, &why)?;
+                warnings.push(format!(
+                    "{why}: aligned in motion at t = {:.2} s instead, from the GNSS velocity and \
+                     course (aided.start = \"motion\" does so without this warning)",
+                    inputs.epochs[i].t
+                ));
+                Ok((i, m))
+            })
         }
-        return Err(input(
-            "aided.start = \"truth\": the truth covers no GNSS epoch inside the IMU log",
-        ));
     }
+}
+
+/// The in-motion start ([`motion_start`]), or an error that says `why` it
+/// was tried and why it cannot be made.
+fn in_motion(
+    earth: &EarthSettings,
+    epochs: &[Epoch],
+    first: usize,
+    why: &str,
+) -> Result<(usize, Method), LogRunError> {
+    motion_start(earth, epochs, first).ok_or_else(|| {
+        input(format!(
+            "{why}, and no visible GNSS epoch faster than aided.yaw_speed_mps = {} m/s has a \
+             visible one {MOTION_WINDOW_S}–{} s before it inside the IMU log for an in-motion \
+             alignment: start from a truth (aided.start = \"truth\")",
+            earth.start_mode.yaw_speed_mps,
+            2.0 * MOTION_WINDOW_S
+        ))
+    })
+}
+
+/// The first GNSS epoch from `first` on that the truth covers.
+fn truth_start(inputs: &mut Inputs, first: usize) -> Result<(usize, Method), LogRunError> {
+    let tc = inputs
+        .truth
+        .as_mut()
+        .expect("validated: start = truth needs log.truth");
+    for (i, e) in inputs.epochs.iter().enumerate().skip(first) {
+        if let Some((pos, vel, att)) = tc.at(e.t)? {
+            let x = InsState::new(EarthNav { pos, vel, att });
+            return Ok((i, Method::Truth(x)));
+        }
+    }
+    Err(input(
+        "aided.start = \"truth\": the truth covers no GNSS epoch inside the IMU log",
+    ))
+}
+
+/// The static start at the end of the standing period that begins at
+/// epoch `first` (with a fine alignment, earlier), or why there is none:
+/// the first epoch is withheld or moving, or the standing is too short.
+fn standing_start(
+    earth: &EarthSettings,
+    epochs: &[Epoch],
+    first: usize,
+    imu_first: f64,
+) -> Result<(usize, Method), String> {
     let still = earth.start_mode.static_speed_mps;
     let e0 = &epochs[first];
-    if e0.outage.is_some() || e0.speed >= still {
-        return Err(input(format!(
-            "aided.start = \"align\" needs the vehicle standing at the start, but the GNSS speed \
-             is {:.2} m/s at the first epoch inside the IMU log (t = {:.2} s): start from a \
-             truth (aided.start = \"truth\") or raise aided.static_speed_mps",
+    if e0.outage.is_some() {
+        return Err(format!(
+            "aided.start = \"align\": the first GNSS epoch inside the IMU log (t = {:.2} s) is \
+             withheld (an outage), so the vehicle cannot be seen standing",
+            e0.t
+        ));
+    }
+    if e0.speed >= still {
+        return Err(format!(
+            "aided.start = \"align\": the vehicle moves at the start (GNSS speed {:.2} m/s at \
+             t = {:.2} s, the first epoch inside the IMU log; aided.static_speed_mps = {still})",
             e0.speed, e0.t
-        )));
+        ));
     }
     let mut end = first;
     while end + 1 < epochs.len()
@@ -88,12 +153,12 @@ pub(super) fn choose(
     {
         end += 1;
     }
-    let static_s = epochs[end].t - inputs.imu_first.max(0.0);
+    let static_s = epochs[end].t - imu_first.max(0.0);
     if static_s < MIN_STATIC_S {
-        return Err(input(format!(
+        return Err(format!(
             "aided.start = \"align\": the vehicle stands for {static_s:.2} s only at the start \
              (GNSS speed below {still} m/s); levelling needs at least {MIN_STATIC_S} s"
-        )));
+        ));
     }
     // Fine alignment: the coarse one over the first part, the filter with
     // zero-velocity updates over the last `fine_align_s` of the standing.
@@ -103,7 +168,7 @@ pub(super) fn choose(
         let start = (first..=end)
             .find(|&i| epochs[i].t >= t_coarse)
             .unwrap_or(end);
-        let static_s = epochs[start].t - inputs.imu_first.max(0.0);
+        let static_s = epochs[start].t - imu_first.max(0.0);
         return Ok((
             start,
             Method::Align {
@@ -119,122 +184,6 @@ pub(super) fn choose(
             fine_until: f64::NEG_INFINITY,
         },
     ))
-}
-
-/// A sample's interval `(t_start, t_end)`, body-axis increments and
-/// odometer speed (m/s), if the log has one.
-pub(super) type Sample = (f64, f64, Increment, Option<f64>);
-
-/// The IMU log as body-axis increments, with the gaps counted.
-pub(super) struct Sampler {
-    pub(super) stream: ImuStream,
-    /// The previous sample's time.
-    pub(super) prev_t: Option<f64>,
-    /// Gaps longer than two nominal intervals: how many, how long in all.
-    pub(super) gaps: (usize, f64),
-    mount: nalgebra::Matrix3<f64>,
-}
-
-impl Sampler {
-    pub(super) fn new(stream: ImuStream, earth: &EarthSettings) -> Self {
-        Self {
-            stream,
-            prev_t: None,
-            gaps: (0, 0.0),
-            mount: earth.mount,
-        }
-    }
-
-    /// The nominal interval, s.
-    pub(super) fn dt(&self) -> f64 {
-        self.stream.dt
-    }
-
-    /// The increments of a record over the `len` s since the previous one.
-    /// After a gap (`len` beyond 1.5 nominal intervals) an increments record
-    /// still covers one nominal interval: the lost ones are taken at its mean
-    /// rate (a rates record is held over the gap the same way).
-    fn body(&self, r: &ImuRecord, len: f64) -> Increment {
-        let (kind, dt) = (self.stream.kind, self.stream.dt);
-        let z = [
-            r.accel.x, r.accel.y, r.accel.z, r.gyro.x, r.gyro.y, r.gyro.z,
-        ];
-        let inc = increment_of(&z, kind, len).mounted(&self.mount);
-        if kind == ImuKind::Increments && len > 1.5 * dt {
-            let k = len / dt;
-            Increment {
-                dtheta: inc.dtheta * k,
-                dv: inc.dv * k,
-                dt: len,
-            }
-        } else {
-            inc
-        }
-    }
-
-    /// The next sample's interval `(t_start, t_end)`, increments and
-    /// odometer speed; samples that do not advance the time are skipped.
-    pub(super) fn next(&mut self) -> Option<Result<Sample, LogRunError>> {
-        loop {
-            let r = match self.stream.next()? {
-                Ok(r) => r,
-                Err(e) => return Some(Err(e.into())),
-            };
-            let ts = self.prev_t.unwrap_or(r.t - self.stream.dt);
-            self.prev_t = Some(r.t);
-            if r.t <= ts {
-                continue;
-            }
-            if r.t - ts > 2.0 * self.stream.dt {
-                self.gaps.0 += 1;
-                self.gaps.1 += r.t - ts;
-            }
-            return Some(Ok((ts, r.t, self.body(&r, r.t - ts), r.odo)));
-        }
-    }
-}
-
-/// What the IMU gave up to the start: the standing period's sums of
-/// specific force and rate (body axes) and their count, and the part after
-/// the start of the interval that holds it (with that interval's end).
-pub(super) struct ToStart {
-    pub(super) sum_f: Vector3<f64>,
-    pub(super) sum_w: Vector3<f64>,
-    pub(super) n: u64,
-    pub(super) carry: Option<(Increment, f64, Option<f64>)>,
-}
-
-/// Reads the IMU up to `t_start`, summing from `from` on.
-pub(super) fn read_to_start(
-    s: &mut Sampler,
-    from: f64,
-    t_start: f64,
-) -> Result<ToStart, LogRunError> {
-    let mut r = ToStart {
-        sum_f: Vector3::zeros(),
-        sum_w: Vector3::zeros(),
-        n: 0,
-        carry: None,
-    };
-    while let Some(next) = s.next() {
-        let (ts, t, inc, odo) = next?;
-        if t <= t_start {
-            if ts >= from - s.dt() {
-                r.sum_f += inc.dv / inc.dt;
-                r.sum_w += inc.dtheta / inc.dt;
-                r.n += 1;
-            }
-            continue;
-        }
-        let part = if ts < t_start {
-            inc.split((t_start - ts) / (t - ts)).1
-        } else {
-            inc
-        };
-        r.carry = Some((part, t, odo));
-        break;
-    }
-    Ok(r)
 }
 
 /// The aligned state and its covariance from the standing period's mean

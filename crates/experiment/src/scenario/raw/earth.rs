@@ -256,6 +256,9 @@ pub enum RepeatsName {
 pub enum StartName {
     /// Levelling at rest, gyro biases at rest, yaw from the GNSS course.
     Align,
+    /// In motion: the heading from the GNSS course, roll and pitch from the
+    /// specific force less the GNSS acceleration.
+    Motion,
     /// The truth at the first GNSS epoch it covers.
     Truth,
 }
@@ -264,7 +267,7 @@ pub enum StartName {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AidedSpec {
-    /// `align` or `truth`.
+    /// `align`, `motion` or `truth`.
     pub start: Choice<StartName>,
     /// Below this GNSS speed the vehicle is standing (levelling), m/s.
     pub static_speed_mps: f64,

@@ -12,7 +12,8 @@ use sins_ukf::SigmaScheme;
 
 use crate::scenario::raw::{RepeatsName, ScenarioSpec, StartName};
 use crate::scenario::{
-    AidedFilter, AidedStart, AidingSettings, Constraints, FilterSettings, LogSettings, Nhc, Still,
+    AidedFilter, AidedStart, AidingSettings, Constraints, FilterSettings, LogSettings, Nhc,
+    StartMethod, Still,
 };
 
 use super::Problems;
@@ -256,7 +257,11 @@ pub(super) fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints 
 
 pub(super) fn start_mode(spec: &ScenarioSpec, p: &mut Problems) -> AidedStart {
     let a = &spec.aided;
-    let from_truth = p.choice("aided.start", &a.start, StartName::Align) == StartName::Truth;
+    let method = match p.choice("aided.start", &a.start, StartName::Align) {
+        StartName::Align => StartMethod::Align,
+        StartName::Motion => StartMethod::Motion,
+        StartName::Truth => StartMethod::Truth,
+    };
     for (k, v) in [
         ("aided.static_speed_mps", a.static_speed_mps),
         ("aided.yaw_speed_mps", a.yaw_speed_mps),
@@ -281,11 +286,11 @@ pub(super) fn start_mode(spec: &ScenarioSpec, p: &mut Problems) -> AidedStart {
             ),
         );
     }
-    if from_truth && spec.log.truth.is_empty() {
+    if method == StartMethod::Truth && spec.log.truth.is_empty() {
         p.push("aided.start", "\"truth\" needs a truth file in log.truth");
     }
     AidedStart {
-        from_truth,
+        method,
         static_speed_mps: a.static_speed_mps,
         yaw_speed_mps: a.yaw_speed_mps,
         course_sigma: a.course_sigma_deg.to_radians(),
