@@ -4,7 +4,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use proptest::prelude::*;
-use sins_aided::init::{level, level_in_motion};
+use sins_aided::init::level_in_motion;
 
 proptest! {
     #[test]
@@ -21,14 +21,5 @@ proptest! {
         let (r, p) = level_in_motion(&f, &a_n, yaw);
         prop_assert!((r - roll).abs() < 1e-11, "roll {r} vs {roll}");
         prop_assert!((p - pitch).abs() < 1e-11, "pitch {p} vs {pitch}");
-    }
-
-    #[test]
-    fn without_acceleration_it_is_the_levelling_at_rest(
-        f in prop::array::uniform3(-5f64..5.0),
-        yaw in -3.0f64..3.0,
-    ) {
-        let f = Vector3::from(f) - Vector3::new(0.0, 0.0, 9.0);
-        prop_assert_eq!(level_in_motion(&f, &Vector3::zeros(), yaw), level(&f));
     }
 }

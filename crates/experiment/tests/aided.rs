@@ -765,7 +765,8 @@ fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
 
 /// SIM's drive already moving when the logs begin (10 m/s), speeding up
 /// at 1 m/s² and turning at 10 °/s (1.8 m/s² sideways) through its first
-/// 20 s: no standing period to level in.
+/// 20 s, rocking in roll (3°) and pitch (1°) at 0.5 Hz, so that the body
+/// turns about every axis at once: no standing period to level in.
 fn moving() -> String {
     let s = SIM
         .replace(
@@ -774,7 +775,7 @@ fn moving() -> String {
         )
         .replace(
             "    { duration_s = 20.0 },\n    { duration_s = 8.0",
-            "    { duration_s = 20.0, accel_body_mps2 = [1.0, 0.0, 0.0], euler_rate_dps = [0.0, 0.0, 10.0] },\n    { duration_s = 8.0",
+            "    { duration_s = 20.0, accel_body_mps2 = [1.0, 0.0, 0.0], euler_rate_dps = [0.0, 0.0, 10.0], oscillation_deg = [3.0, 1.0, 0.0], oscillation_hz = 0.5 },\n    { duration_s = 8.0",
         );
     assert_eq!(s.matches("velocity_body_mps").count(), 1);
     assert_eq!(s.matches("euler_rate_dps = [0.0, 0.0, 10.0]").count(), 1);
@@ -783,16 +784,16 @@ fn moving() -> String {
 
 /// The truth's roll, pitch and yaw (degrees) at the GPS time `t_gps`.
 fn truth_attitude(dir: &Path, t_gps: f64) -> [f64; 3] {
+    truth_at(dir, t_gps, ["roll_deg", "pitch_deg", "yaw_deg"])
+}
+
+/// The truth's columns `names` at the GPS time `t_gps`.
+fn truth_at(dir: &Path, t_gps: f64, names: [&str; 3]) -> [f64; 3] {
     let text = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
-    let (tc, r, p, y) = (
-        col("t_gps_s"),
-        col("roll_deg"),
-        col("pitch_deg"),
-        col("yaw_deg"),
-    );
+    let (tc, r, p, y) = (col("t_gps_s"), col(names[0]), col(names[1]), col(names[2]));
     let row: Vec<f64> = lines
         .map(|l| {
             l.split(',')
@@ -809,9 +810,10 @@ fn truth_attitude(dir: &Path, t_gps: f64) -> [f64; 3] {
 fn a_log_that_starts_moving_is_aligned_in_motion() {
     // Exact IMU, GNSS to a millimetre and a mm/s: what is left is the
     // levelling's own error. Not turning the window's specific force with
-    // the gyros into the last body frame would cost about 0.9° here (half
-    // the window's 10° turn of the 1.8 m/s² sideways), not removing the
-    // GNSS acceleration about 10°.
+    // the gyros into the body frame at the start would cost about 0.9° of
+    // pitch here (half the window's 10° turn of the 1.8 m/s² sideways),
+    // not removing the GNSS acceleration about 10°; the rocking makes the
+    // order of the rotations matter.
     let exact = moving()
         .replace("preset = \"adis16488\"", "preset = \"ideal\"")
         .replace("sigma_horizontal_m = 0.02", "sigma_horizontal_m = 0.001")
@@ -845,6 +847,23 @@ fn a_log_that_starts_moving_is_aligned_in_motion() {
     // tilt (1σ); the bound is six of those.
     assert!(err[0].abs() < 0.05 && err[1].abs() < 0.05, "{err:?}");
     assert!(err[2].abs() < 0.05, "{err:?}");
+    // The start's velocity, at the IMU: the antenna's, 0.65 m above it,
+    // less the lever arm's velocity (the rocking's roll rate of up to
+    // 9 °/s moves the antenna 0.1 m/s sideways).
+    let mut nav = r.nav.lines();
+    let cols: Vec<&str> = nav.next().unwrap().split(',').collect();
+    let first: Vec<f64> = nav
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap_or(f64::NAN))
+        .collect();
+    let v_est =
+        ["vn_mps", "ve_mps", "vd_mps"].map(|n| first[cols.iter().position(|c| *c == n).unwrap()]);
+    let v_true = truth_at(&dir.0, s.t_gps_s, ["vn_mps", "ve_mps", "vd_mps"]);
+    let dv: Vec<f64> = v_est.iter().zip(v_true).map(|(a, b)| a - b).collect();
+    eprintln!("in-motion start's velocity against the truth: {dv:?} m/s");
+    assert!(dv.iter().all(|d| d.abs() < 0.01), "{dv:?}");
     // Asked for, the same start and no warning.
     let m = run(
         &dir.0,

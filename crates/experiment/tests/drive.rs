@@ -124,20 +124,36 @@ fn the_drive_cut_to_start_moving_is_aligned_in_motion() {
     std::fs::create_dir_all(&dir).unwrap();
     let cut = dir.join("gnss_from_300s.pos");
     let kept: Vec<&str> = head
-        .into_iter()
-        .chain(body.into_iter().skip(1200))
+        .iter()
+        .copied()
+        .chain(body.iter().copied().skip(1200))
         .collect();
     std::fs::write(&cut, kept.join("\n") + "\n").unwrap();
-    let text = format!(
-        "base = {:?}\n[log]\ngnss = {:?}\n",
-        config().display().to_string(),
-        cut.display().to_string()
-    );
-    std::fs::write(dir.join("cut.toml"), text).unwrap();
-    let sc = Scenario::from_file(&dir.join("cut.toml")).unwrap();
-    let run = navigate_aided(&sc, AidedOptions::default());
+    // The same without the velocity columns: the velocities of the start
+    // then come from the positions.
+    let (h0, _) = head[0].split_at(head[0].find("vn(m/s)").unwrap());
+    let positions: Vec<String> = std::iter::once(h0.trim_end().to_owned())
+        .chain(
+            body.iter()
+                .skip(1200)
+                .map(|l| l.split_whitespace().take(15).collect::<Vec<_>>().join(" ")),
+        )
+        .collect();
+    let cut_p = dir.join("gnss_from_300s_positions.pos");
+    std::fs::write(&cut_p, positions.join("\n") + "\n").unwrap();
+    let run_cut = |gnss: &std::path::Path, name: &str| {
+        let text = format!(
+            "base = {:?}\n[log]\ngnss = {:?}\n",
+            config().display().to_string(),
+            gnss.display().to_string()
+        );
+        std::fs::write(dir.join(name), text).unwrap();
+        let sc = Scenario::from_file(&dir.join(name)).unwrap();
+        navigate_aided(&sc, AidedOptions::default())
+    };
+    let (run, run_p) = (run_cut(&cut, "cut.toml"), run_cut(&cut_p, "cut_p.toml"));
     let _ = std::fs::remove_dir_all(&dir);
-    let run = run.unwrap();
+    let (run, run_p) = (run.unwrap(), run_p.unwrap());
     let s = &run.summary;
     assert_eq!(s.start.method, "motion", "{:?}", s.start);
     assert!(
@@ -173,6 +189,18 @@ fn the_drive_cut_to_start_moving_is_aligned_in_motion() {
     eprintln!("in-motion start against the whole drive's filter: roll, pitch, yaw {d:?}°");
     assert!(d[0].abs() < 1.7 && d[1].abs() < 1.7, "{d:?}");
     assert!(d[2].abs() < 1.0, "{d:?}");
+    // From positions only (4 Hz RTK: the velocity of an interval to a few
+    // cm/s), the start is the same to a fraction of a degree.
+    let p = &run_p.summary.start;
+    assert_eq!(p.method, "motion", "{p:?}");
+    let dp = [
+        p.roll_deg - row[col("roll_deg")],
+        p.pitch_deg - row[col("pitch_deg")],
+        p.yaw_deg.unwrap() - row[col("yaw_deg")],
+    ];
+    eprintln!("from positions only: roll, pitch, yaw {dp:?}°");
+    assert!(dp[0].abs() < 1.7 && dp[1].abs() < 1.7, "{dp:?}");
+    assert!(dp[2].abs() < 1.0, "{dp:?}");
     // And it navigates: the outages of the cut log (their own schedule,
     // from its first epoch) end at metres.
     let x = s.scores.as_ref().unwrap();

@@ -130,7 +130,59 @@ pub(super) fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<S
     smoothed_slots(&mut v, m, done, timings)?;
     publisher_slots(&mut v, &m.publisher);
     run_slots(&mut v, s)?;
+    motion_slots(&mut v, m, done)?;
     fill(TEMPLATE, &v)
+}
+
+/// The in-motion start (the variant with `aided.start = "motion"`) against
+/// the main run, on the first schedule: when it starts and how long before
+/// the first outage, both first outage-end errors, how close the others
+/// end, and each run's worst outage.
+fn motion_slots(v: &mut Slots, m: &Manifest, done: &[Done]) -> Result<()> {
+    let mv = m
+        .variant
+        .iter()
+        .position(|x| x.set.get("aided.start").and_then(toml::Value::as_str) == Some("motion"))
+        .context("the manifest has no variant with aided.start = \"motion\"")?;
+    let mo = &done
+        .iter()
+        .find(|d| d.schedule == 0 && d.variant == mv)
+        .context("no in-motion run")?
+        .run;
+    let ends = |r: &AidedRun| -> Vec<(f64, f64)> {
+        outage_rows(&r.outages)
+            .iter()
+            .map(|x| {
+                let g = |k: &str| x[k].as_f64().unwrap_or(f64::NAN);
+                (g("start_s"), g("end_h_m"))
+            })
+            .collect()
+    };
+    let (a, b) = (ends(&done[0].run), ends(mo));
+    let (Some(fa), Some(fb)) = (a.first(), b.first()) else {
+        anyhow::bail!("the in-motion comparison needs outages");
+    };
+    let t0 = mo.summary.start.t_s;
+    v.insert("m_start", format!("{t0:.2}"));
+    v.insert("m_lead", format!("{:.2}", fb.0 - t0));
+    v.insert("m_first", n(fb.1));
+    v.insert("f_first", n(fa.1));
+    let within = a
+        .iter()
+        .zip(&b)
+        .skip(1)
+        .map(|(x, y)| (x.1 - y.1).abs())
+        .fold(0.0, f64::max);
+    v.insert("m_within", n(within));
+    let worst = |e: &[(f64, f64)]| {
+        e.iter()
+            .enumerate()
+            .max_by(|x, y| x.1.1.total_cmp(&y.1.1))
+            .map_or(0, |x| x.0)
+    };
+    v.insert("m_worst", worst(&b).to_string());
+    v.insert("f_worst", worst(&a).to_string());
+    Ok(())
 }
 
 type Slots = BTreeMap<&'static str, String>;

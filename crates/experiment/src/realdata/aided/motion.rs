@@ -3,7 +3,7 @@
 //! (levelling from the IMU's specific force less the GNSS acceleration,
 //! the heading from the course).
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use sins_aided::InsState;
 use sins_aided::init::{AlignmentSigma, StaticAlignment, aligned_covariance, level_in_motion};
 use sins_attitude::EulerAngles;
@@ -12,6 +12,7 @@ use sins_strapdown::mechanization::wgs84::EarthNav;
 use sins_ukf::Cov;
 
 use super::inputs::{Epoch, imu_name, position_cov, velocity_cov};
+use super::sampler::ToStart;
 use super::start::Method;
 use super::{MOTION_WINDOW_S, input};
 use crate::realdata::LogRunError;
@@ -69,29 +70,49 @@ fn velocity_of(
     Some((p.rec.pos.ned_to(&e.rec.pos) / dt, s, 0.5 * dt))
 }
 
+/// The in-motion window of epochs `(i, j)` on the velocities' own time
+/// base ([`velocity_of`]: each refers to a time before its epoch), in
+/// relative seconds: the GNSS acceleration is the velocity change over it,
+/// and the IMU's specific force is averaged over the same span.
+pub(super) fn window(
+    earth: &EarthSettings,
+    epochs: &[Epoch],
+    (i, j): (usize, usize),
+) -> (f64, f64) {
+    let age = |k: usize| velocity_of(earth, epochs, k).map_or(0.0, |v| v.2);
+    (epochs[j].t - age(j), epochs[i].t - age(i))
+}
+
 /// The state and covariance of an in-motion start at epoch `i`, levelled
-/// over the window since epoch `j` ([`motion_start`]) from the IMU's mean
-/// specific force `f` in the last body frame
-/// ([`ToStart::turned_mean_f`]) and mean rate `w`, and what the start found
-/// (roll, pitch; no sensor error) with the heading's 1σ (rad).
+/// over the window since epoch `j` ([`motion_start`], [`window`]) from
+/// what the IMU gave over it (`pre`: the mean specific force in the body
+/// frame at the start, [`ToStart::turned_mean_f`], the rates and rotations
+/// of the window's ends), and what the start found (roll, pitch; no sensor
+/// error) with the heading's 1σ (rad).
 ///
-/// The acceleration `a = (v_i − v_j) / (t_i − t_j) + 2 ω_ie × v` of the
-/// GNSS velocity,
-/// the heading the course of `v_i`, roll and pitch from
-/// [`level_in_motion`]: the tilt's error is the horizontal accelerometer
-/// bias over `g` (tied to it in the covariance, as at rest), the
-/// acceleration's error `√(σ_i² + σ_j²) / Δt` over `g`, and
-/// `aided.level_sigma_deg`. The velocity is `v_i` carried by `a` over the
-/// time it lags the epoch ([`velocity_of`]), less the antenna's lever-arm
-/// velocity; the biases start at zero with their turn-on and in-run σ.
+/// The acceleration over the window is the IMU's velocity change
+/// `a = ((v_i − u_i) − (v_j − u_j)) / Δt`, with `u = C (ω × l)` the
+/// antenna's lever-arm velocity at each end; the accelerometers feel
+/// `a + 2 ω_ie × v̄` beyond gravity. The start's velocity is `v_i − u_i`
+/// carried by `a` over the time it lags the epoch; the heading is its
+/// course; roll and pitch are [`level_in_motion`]'s. The attitude and the
+/// lever-arm terms need each other: three rounds from none. The tilt's 1σ:
+/// the horizontal accelerometer bias over `g` (tied to it in the
+/// covariance, as at rest), and on top `aided.level_sigma_deg`, the
+/// acceleration's error `√(σ_i² + σ_j²) / Δt` and the accelerometer noise
+/// over the window over `g`, the gyro bias over the time from the window's
+/// middle to the start (the gyros turn gravity too), and the heading's
+/// error times the horizontal acceleration over `g`. The biases start at
+/// zero with their turn-on and in-run σ.
 pub(super) fn align_in_motion<const D: usize>(
     earth: &EarthSettings,
     af: &AidedFilter,
     epochs: &[Epoch],
     (i, j): (usize, usize),
-    f: &Vector3<f64>,
-    w: &Vector3<f64>,
+    pre: &ToStart,
 ) -> Result<(InsState, Cov<D>, StaticAlignment, f64), LogRunError> {
+    let f = &pre.turned_mean_f();
+    let w = &pre.last_w;
     let (e, ej) = (&epochs[i], &epochs[j]);
     let (Some((vi, si, age_i)), Some((vj, sj, age_j))) =
         (velocity_of(earth, epochs, i), velocity_of(earth, epochs, j))
@@ -102,19 +123,19 @@ pub(super) fn align_in_motion<const D: usize>(
     let pos = e.rec.pos;
     let site = Site::new(pos.lat, pos.h);
     let g = site.gravity;
-    // What the accelerometers feel beyond gravity: the velocity's change
-    // and the Coriolis acceleration (2 ω_ie × v: 0.01° of tilt at 10 m/s).
-    let a_n = (vi - vj) / window + 2.0 * site.earth_rate().cross(&(0.5 * (vi + vj)));
-    let yaw = vi.y.atan2(vi.x);
+    let lever = earth.lever_arm;
+    let coriolis = 2.0 * site.earth_rate().cross(&(0.5 * (vi + vj)));
+    let (att, (roll, pitch), a, v) =
+        attitude_and_velocity(pre, lever, (vi, vj), (window, age_i), coriolis);
+    let a_n = a + coriolis;
     let yaw_sigma = (e.speed_sigma / e.speed).hypot(earth.start_mode.course_sigma);
-    let (roll, pitch) = level_in_motion(f, &a_n, yaw);
-    let att = EulerAngles { yaw, pitch, roll }.to_quaternion();
     let at_rest = f - att.inverse() * a_n;
     if (at_rest.norm() - g).abs() > 0.2 * g {
         return Err(input(format!(
             "{}: moving at t = {:.2} s, the accelerometers' mean specific force less the GNSS \
              acceleration is {:.3} m/s² where gravity is {g:.3} m/s²: check their units (m/s², \
-             or g for a raw CSV), which columns hold them, and imu.mount_rpy_deg",
+             or g for a raw CSV), which columns hold them, imu.mount_rpy_deg, and the GNSS \
+             velocity's time (gnss.velocity_latency_s, imu.time_offset_s)",
             imu_name(earth),
             e.t,
             at_rest.norm()
@@ -123,10 +144,13 @@ pub(super) fn align_in_motion<const D: usize>(
     let n = &af.noise;
     let noise = (n.accel.density / window.sqrt()).max() / g;
     let accel = si.zip_map(&sj, f64::hypot).max() / window / g;
-    let level = earth.start_mode.level_sigma.hypot(noise).hypot(accel);
     let gm = n.gyro.bias_markov.map_or_else(Vector3::zeros, |(s, _)| s);
+    let gyro_h = n.gyro.bias_sigma.zip_map(&gm, f64::hypot);
+    let turned = gyro_h.x.max(gyro_h.y) * (age_i + 0.5 * window);
+    let heading = a.xy().norm() * yaw_sigma / g;
+    let level = earth.start_mode.level_sigma.hypot(noise).hypot(accel);
+    let level = level.hypot(turned).hypot(heading);
     let am = n.accel.bias_markov.map_or(0.0, |(s, _)| s.max());
-    let lever = earth.lever_arm;
     let pc = position_cov(e, earth);
     let sigma = AlignmentSigma {
         position: pc.diagonal().map(|v| v.sqrt() + lever.norm()),
@@ -145,7 +169,7 @@ pub(super) fn align_in_motion<const D: usize>(
     };
     let x = InsState::new(EarthNav {
         pos: pos.offset_ned(&-(att * lever)),
-        vel: vi + a_n * age_i - att * w.cross(&lever),
+        vel: v,
         att,
     });
     let found = StaticAlignment {
@@ -160,4 +184,44 @@ pub(super) fn align_in_motion<const D: usize>(
         found,
         yaw_sigma,
     ))
+}
+
+/// The attitude at the start (with its roll and pitch), the IMU's
+/// acceleration over the window and its velocity at the start, from the
+/// antenna's velocities `v_i`, `v_j` over the window of length `Δt` whose
+/// end lags the start by `age_i` (see [`align_in_motion`]).
+fn attitude_and_velocity(
+    pre: &ToStart,
+    lever: Vector3<f64>,
+    (vi, vj): (Vector3<f64>, Vector3<f64>),
+    (window, age_i): (f64, f64),
+    coriolis: Vector3<f64>,
+) -> (UnitQuaternion<f64>, (f64, f64), Vector3<f64>, Vector3<f64>) {
+    let f = &pre.turned_mean_f();
+    // The antenna's velocity is the IMU's plus the lever arm's, C (ω × l),
+    // at the window's ends: taken out of the velocities (and so of the
+    // acceleration) with the attitude found, which needs them; three
+    // rounds from none, and the attitude of the last.
+    let (mut a, mut v) = ((vi - vj) / window, vi + (vi - vj) / window * age_i);
+    let (mut att, mut roll, mut pitch) = (UnitQuaternion::identity(), 0.0, 0.0);
+    for round in 0..4 {
+        let yaw = v.y.atan2(v.x);
+        // What the accelerometers feel beyond gravity: the velocity's
+        // change and the Coriolis acceleration (2 ω_ie × v: 0.01° of tilt
+        // at 10 m/s).
+        (roll, pitch) = level_in_motion(f, &(a + coriolis), yaw);
+        att = EulerAngles { yaw, pitch, roll }.to_quaternion();
+        if round == 3 {
+            break;
+        }
+        let c_w0 = att * pre.rot.inverse();
+        let c_w1 = c_w0 * pre.window_rot;
+        let (u0, u1) = (
+            c_w0 * pre.window_w.0.cross(&lever),
+            c_w1 * pre.window_w.1.cross(&lever),
+        );
+        a = ((vi - u1) - (vj - u0)) / window;
+        v = vi - u1 + a * age_i;
+    }
+    (att, (roll, pitch), a, v)
 }

@@ -87,11 +87,14 @@ where
     let truth = inp.truth.take();
     let mut sampler = Sampler::new(inp.imu, earth);
     let dt = sampler.dt();
-    let from = match method {
-        Method::Motion { from } => inp.epochs[from].t,
-        _ => imu_first.max(0.0),
+    let (from, window) = match method {
+        Method::Motion { from } => {
+            let w = motion::window(earth, &inp.epochs, (start_idx, from));
+            (w.0, Some(w))
+        }
+        _ => (imu_first.max(0.0), None),
     };
-    let pre = sampler::read_to_start(&mut sampler, from, t_start)?;
+    let pre = sampler::read_to_start(&mut sampler, from, window, t_start)?;
     let Some((first_inc, first_t, first_odo)) = pre.carry else {
         return Err(input(format!(
             "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s GPS: \
@@ -106,6 +109,7 @@ where
     };
     let (x0, p0, found, static_s, heading) =
         start_state::<D>(earth, af, &inp.epochs, start_idx, &pre, method)?;
+    let yaw0 = x0.nav.euler().yaw;
     let filter = make(x0, p0).map_err(|e| input(format!("the filter could not start: {e}")))?;
     let nav = Navigator::<F, D>::new(
         filter,
@@ -117,7 +121,7 @@ where
     );
     let mut r = Runner::new(earth, af, &inp.epochs, nav, clock, truth, dt);
     r.rate_imu = rate_imu;
-    configure(&mut r, method, heading, &found, start_idx);
+    configure(&mut r, method, heading, &found, (start_idx, yaw0));
     r.epoch(start_idx, true)?;
     r.interval(first_inc, first_t, first_odo)?;
     drive(&mut r, &mut sampler)?;
@@ -175,14 +179,14 @@ where
 
 /// How the runner starts: whether the start epoch's fix is the
 /// alignment's, the fine alignment's end, whether the heading is known
-/// (and, in motion, how the course set it), and a standing period's
+/// (and, in motion, the start's heading `yaw`), and a standing period's
 /// attitude for the heading reset to come.
 fn configure<F, const D: usize>(
     r: &mut Runner<'_, F, D>,
     method: Method,
     heading: Option<Heading>,
     found: &StaticAlignment,
-    start_idx: usize,
+    (start_idx, yaw): (usize, f64),
 ) {
     let e = r.epochs[start_idx];
     r.align_start = matches!(method, Method::Align { .. } | Method::Motion { .. });
@@ -192,7 +196,7 @@ fn configure<F, const D: usize>(
     r.yaw_known = matches!(method, Method::Truth(_) | Method::Motion { .. })
         || heading.is_some_and(|h| h.compass);
     if let (Method::Motion { .. }, Some(h)) = (method, heading) {
-        r.yaw = Some((e.t, e.course, h.sigma, e.speed));
+        r.yaw = Some((e.t, yaw, h.sigma, e.speed));
     }
     if matches!(method, Method::Align { .. }) && !r.yaw_known {
         r.standing = Some(Standing {
@@ -282,19 +286,16 @@ where
         }
         Method::Motion { from } => {
             if pre.n == 0 || pre.time <= 0.0 {
-                return Err(input(
-                    "no IMU sample inside the in-motion alignment's window",
-                ));
+                let (w0, w1) = motion::window(earth, epochs, (start_idx, from));
+                return Err(input(format!(
+                    "{}: no IMU sample inside the in-motion alignment's window ({w0:.3} … \
+                     {w1:.3} s after the first GNSS epoch): check that the IMU log covers it \
+                     (imu.time_offset_s, log.imu_start_gps_s)",
+                    inputs::imu_name(earth)
+                )));
             }
-            let w = pre.sum_w / pre.n as f64;
-            let (x, p, a, sigma) = motion::align_in_motion::<D>(
-                earth,
-                af,
-                epochs,
-                (start_idx, from),
-                &pre.turned_mean_f(),
-                &w,
-            )?;
+            let (x, p, a, sigma) =
+                motion::align_in_motion::<D>(earth, af, epochs, (start_idx, from), pre)?;
             let heading = Heading {
                 compass: false,
                 sigma,

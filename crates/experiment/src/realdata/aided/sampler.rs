@@ -91,30 +91,44 @@ pub(super) struct ToStart {
     pub(super) sum_w: Vector3<f64>,
     pub(super) n: u64,
     pub(super) carry: Option<(Increment, f64, Option<f64>)>,
-    /// The summed samples' velocity increments in the body frame of the
-    /// first of them (each turned by the rotation since, from the gyros),
-    /// that rotation at the end, and their total time: the mean specific
-    /// force in the last body frame is `rot⁻¹ dv / time` (a vehicle that
-    /// turns while the window's acceleration is summed).
+    /// The velocity increments of the samples inside the in-motion
+    /// window, in the body frame at the window's start (each turned by the
+    /// gyros' rotation since), that rotation on to the start (`t_start`),
+    /// and the increments' total time: the mean specific force over the
+    /// window in the body frame at the start is `rot⁻¹ dv / time` (a
+    /// vehicle that turns while the window's acceleration is summed).
     pub(super) dv: Vector3<f64>,
     pub(super) rot: UnitQuaternion<f64>,
     pub(super) time: f64,
+    /// The rate of the last sample before the start (body axes, rad/s).
+    pub(super) last_w: Vector3<f64>,
+    /// The rates of the window's first and last samples (rad/s), and the
+    /// rotation from the body frame at the window's end to that at its
+    /// start (from the gyros): the antenna's lever-arm velocity at both
+    /// ends, which the GNSS acceleration holds.
+    pub(super) window_w: (Vector3<f64>, Vector3<f64>),
+    pub(super) window_rot: UnitQuaternion<f64>,
 }
 
 impl ToStart {
-    /// The mean specific force over the summed samples in the body frame
-    /// of the last (m/s²).
+    /// The mean specific force over the window in the body frame at the
+    /// start (m/s²).
     pub(super) fn turned_mean_f(&self) -> Vector3<f64> {
         self.rot.inverse() * self.dv / self.time
     }
 }
 
-/// Reads the IMU up to `t_start`, summing from `from` on.
+/// Reads the IMU up to `t_start`: the plain sums from `from` on, the
+/// turned one over the samples inside `window` (`(from, until)` of an
+/// in-motion alignment; `None`: not kept).
 pub(super) fn read_to_start(
     s: &mut Sampler,
     from: f64,
+    window: Option<(f64, f64)>,
     t_start: f64,
 ) -> Result<ToStart, LogRunError> {
+    // A sample whose ends are within this of the window's are inside.
+    const SLACK_S: f64 = 1e-6;
     let mut r = ToStart {
         sum_f: Vector3::zeros(),
         sum_w: Vector3::zeros(),
@@ -123,19 +137,37 @@ pub(super) fn read_to_start(
         dv: Vector3::zeros(),
         rot: UnitQuaternion::identity(),
         time: 0.0,
+        last_w: Vector3::zeros(),
+        window_w: (Vector3::zeros(), Vector3::zeros()),
+        window_rot: UnitQuaternion::identity(),
     };
     while let Some(next) = s.next() {
         let (ts, t, inc, odo) = next?;
         if t <= t_start {
+            r.last_w = inc.dtheta / inc.dt;
             if ts >= from - s.dt() {
                 r.sum_f += inc.dv / inc.dt;
                 r.sum_w += inc.dtheta / inc.dt;
                 r.n += 1;
-                // The increment at the sample's middle attitude.
-                let half = UnitQuaternion::from_scaled_axis(inc.dtheta * 0.5);
-                r.dv += r.rot * (half * inc.dv);
+            }
+            if let Some((w0, w1)) = window
+                && ts >= w0 - SLACK_S
+            {
+                let inside = t <= w1 + SLACK_S;
+                if inside {
+                    // The increment at the sample's middle attitude.
+                    let half = UnitQuaternion::from_scaled_axis(inc.dtheta * 0.5);
+                    r.dv += r.rot * (half * inc.dv);
+                    if r.time == 0.0 {
+                        r.window_w.0 = inc.dtheta / inc.dt;
+                    }
+                    r.time += inc.dt;
+                    r.window_w.1 = inc.dtheta / inc.dt;
+                }
                 r.rot *= UnitQuaternion::from_scaled_axis(inc.dtheta);
-                r.time += inc.dt;
+                if inside {
+                    r.window_rot = r.rot;
+                }
             }
             continue;
         }

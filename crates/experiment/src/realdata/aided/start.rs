@@ -95,9 +95,11 @@ fn in_motion(
 ) -> Result<(usize, Method), LogRunError> {
     motion_start(earth, epochs, first).ok_or_else(|| {
         input(format!(
-            "{why}, and no visible GNSS epoch faster than aided.yaw_speed_mps = {} m/s has a \
-             visible one {MOTION_WINDOW_S}–{} s before it inside the IMU log for an in-motion \
-             alignment: start from a truth (aided.start = \"truth\")",
+            "{why}, and no visible GNSS epoch faster than aided.yaw_speed_mps = {} m/s with a \
+             velocity (the log's, or from the position change over at most {MOTION_WINDOW_S} s) \
+             has a visible one with a velocity {MOTION_WINDOW_S}–{} s before it inside the IMU \
+             log for an in-motion alignment: lower aided.yaw_speed_mps, check the outages \
+             ([gnss.outages]), or start from a truth (aided.start = \"truth\")",
             earth.start_mode.yaw_speed_mps,
             2.0 * MOTION_WINDOW_S
         ))
