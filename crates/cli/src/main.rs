@@ -65,31 +65,7 @@ fn main() -> ExitCode {
             isa,
             &set,
         )),
-        Command::Align {
-            imu,
-            lat_deg,
-            lon_deg,
-            h_m,
-            out,
-            timetag,
-            from,
-            to,
-            mount_rpy_deg,
-            sensor,
-            max_yaw_sigma_deg,
-        } => done(align_cmd(&AlignArgs {
-            imu: &imu,
-            lat_deg,
-            lon_deg,
-            h_m,
-            out: &out,
-            timetag: timetag.as_deref(),
-            from,
-            to,
-            mount_rpy_deg: mount_rpy_deg.as_deref(),
-            sensor: &sensor,
-            max_yaw_sigma_deg,
-        })),
+        c @ Command::Align { .. } => done(align(c)),
         Command::Allan { imu, out } => done(allan_cmd(&imu, &out)),
         Command::Sensors { name } => done(sensors_cmd(name.as_deref())),
         Command::Plot { dir, out } => done(plot_cmd(&dir, out.as_deref().unwrap_or(&dir))),
@@ -98,58 +74,104 @@ fn main() -> ExitCode {
             explain,
             set,
         } => check_cmd(&scenario, explain, &set),
-        Command::Run {
-            scenario,
+        c @ Command::Run { .. } => run(c),
+        Command::Merge {
+            dirs,
             out,
-            runs,
-            seed,
+            fail_inconsistent,
+        } => montecarlo::merge_cmd(&dirs, &out, fail_inconsistent),
+        Command::Sweep { command } => sweep(command),
+    }
+}
+
+/// `sins align`.
+fn align(c: Command) -> Result<(), ExitCode> {
+    let Command::Align {
+        imu,
+        lat_deg,
+        lon_deg,
+        h_m,
+        out,
+        timetag,
+        from,
+        to,
+        mount_rpy_deg,
+        sensor,
+        max_yaw_sigma_deg,
+    } = c
+    else {
+        unreachable!("align() is called with Command::Align")
+    };
+    align_cmd(&AlignArgs {
+        imu: &imu,
+        lat_deg,
+        lon_deg,
+        h_m,
+        out: &out,
+        timetag: timetag.as_deref(),
+        from,
+        to,
+        mount_rpy_deg: mount_rpy_deg.as_deref(),
+        sensor: &sensor,
+        max_yaw_sigma_deg,
+    })
+}
+
+/// `sins run`.
+fn run(c: Command) -> ExitCode {
+    let Command::Run {
+        scenario,
+        out,
+        runs,
+        seed,
+        workers: Workers {
+            threads,
+            quiet,
+            isa,
+        },
+        fail_inconsistent,
+        set,
+        shard,
+    } = c
+    else {
+        unreachable!("run() is called with Command::Run")
+    };
+    montecarlo::run_cmd(montecarlo::RunArgs {
+        scenario,
+        out: out.unwrap_or_else(|| {
+            eprintln!(
+                "note: no --out given: the result goes into the current directory \
+                     (give --out DIR to choose one)"
+            );
+            PathBuf::from(".")
+        }),
+        runs,
+        seed,
+        threads,
+        quiet,
+        isa,
+        fail_inconsistent,
+        set,
+        shard,
+    })
+}
+
+/// `sins sweep plan | run | collect`.
+fn sweep(command: SweepCommand) -> ExitCode {
+    match command {
+        SweepCommand::Plan { sweep } => sweep::sweep_plan(&sweep),
+        SweepCommand::Run {
+            sweep,
+            task,
+            out,
             workers:
                 Workers {
                     threads,
                     quiet,
                     isa,
                 },
-            fail_inconsistent,
-            set,
-            shard,
-        } => montecarlo::run_cmd(montecarlo::RunArgs {
-            scenario,
-            out: out.unwrap_or_else(|| {
-                eprintln!(
-                    "note: no --out given: the result goes into the current directory \
-                     (give --out DIR to choose one)"
-                );
-                PathBuf::from(".")
-            }),
-            runs,
-            seed,
-            threads,
-            quiet,
-            isa,
-            fail_inconsistent,
-            set,
-            shard,
-        }),
-        Command::Merge {
-            dirs,
-            out,
-            fail_inconsistent,
-        } => montecarlo::merge_cmd(&dirs, &out, fail_inconsistent),
-        Command::Sweep { command } => match command {
-            SweepCommand::Plan { sweep } => sweep::sweep_plan(&sweep),
-            SweepCommand::Run {
-                sweep,
-                task,
-                out,
-                workers:
-                    Workers {
-                        threads,
-                        quiet,
-                        isa,
-                    },
-            } => sweep::sweep_run(&sweep, task, &out, threads, quiet, isa),
-            SweepCommand::Collect { sweep, out } => sweep::sweep_collect(&sweep, &out),
-        },
+        } => sweep::sweep_run(&sweep, task, &out, threads, quiet, isa),
+        SweepCommand::Collect { sweep, out } => sweep::sweep_collect(&sweep, &out),
     }
 }
 

@@ -10,7 +10,7 @@ use sins_imu::ImuModel;
 use sins_strapdown::paper::FilterKind;
 use sins_ukf::SigmaScheme;
 
-use crate::scenario::raw::{RepeatsName, ScenarioSpec, StartName};
+use crate::scenario::raw::{ConstraintSpec, OutageSpec, RepeatsName, ScenarioSpec, StartName};
 use crate::scenario::{
     AidedFilter, AidedStart, AidingSettings, Constraints, FilterSettings, LogSettings, Nhc,
     StartMethod, Still,
@@ -55,7 +55,22 @@ pub(super) fn aiding(spec: &ScenarioSpec, p: &mut Problems) -> AidingSettings {
             format!("must be in (0, 1] (1: no gate), got {}", g.gate_probability),
         );
     }
-    let o = &g.outages;
+    let outages = outages(&g.outages, p);
+    AidingSettings {
+        use_velocity: g.use_velocity,
+        velocity_latency_s: g.velocity_latency_s,
+        float_sigma_factor: g.float_sigma_factor,
+        single_sigma_factor: g.single_sigma_factor,
+        position_sigma_floor_m: g.position_sigma_floor_m,
+        velocity_sigma_floor_mps: g.velocity_sigma_floor_mps,
+        gate_probability: g.gate_probability,
+        outages,
+    }
+}
+
+/// `[gnss.outages]`: periodic ones or a list (not both), each window
+/// finite and in order.
+fn outages(o: &OutageSpec, p: &mut Problems) -> Outages {
     let periodic = o.length_s != 0.0;
     let ok = p.finite("gnss.outages.start_s", &[o.start_s])
         & p.finite("gnss.outages.length_s", &[o.length_s])
@@ -69,7 +84,7 @@ pub(super) fn aiding(spec: &ScenarioSpec, p: &mut Problems) -> AidingSettings {
             );
         }
     }
-    let outages = if periodic {
+    if periodic {
         if !o.list.is_empty() {
             p.push(
                 "gnss.outages",
@@ -108,16 +123,6 @@ pub(super) fn aiding(spec: &ScenarioSpec, p: &mut Problems) -> AidingSettings {
         Outages::None
     } else {
         Outages::List(o.list.iter().map(|w| (w[0], w[1])).collect())
-    };
-    AidingSettings {
-        use_velocity: g.use_velocity,
-        velocity_latency_s: g.velocity_latency_s,
-        float_sigma_factor: g.float_sigma_factor,
-        single_sigma_factor: g.single_sigma_factor,
-        position_sigma_floor_m: g.position_sigma_floor_m,
-        velocity_sigma_floor_mps: g.velocity_sigma_floor_mps,
-        gate_probability: g.gate_probability,
-        outages,
     }
 }
 
@@ -147,6 +152,35 @@ pub(super) fn log(spec: &ScenarioSpec, p: &mut Problems) -> LogSettings {
 
 pub(super) fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints {
     let c = &spec.constraints;
+    check_nhc(c, p);
+    check_odometer(c, p);
+    check_still(spec, p);
+    Constraints {
+        zupt: c.zupt.then_some((c.zupt_rate_hz, c.zupt_sigma_mps)),
+        fine_zupt: (c.zupt_rate_hz, c.zupt_sigma_mps),
+        odometer: c
+            .odometer
+            .then_some((c.odometer_rate_hz, c.odometer_sigma_mps)),
+        odometer_lever: Vector3::from(c.nhc_lever_m),
+        zaru: c.zaru.then(|| c.zaru_sigma_dps.to_radians()),
+        still: Still {
+            window_s: c.still_window_s,
+            accel_sigma: c.still_accel_sigma_mps2,
+            gyro_rms: c.still_gyro_rms_dps.to_radians(),
+            gnss_speed: c.still_gnss_speed_mps,
+        },
+        nhc: c.nhc.then(|| Nhc {
+            rate_hz: c.nhc_rate_hz,
+            sigma: nalgebra::Vector2::from(c.nhc_sigma_mps),
+            lever: Vector3::from(c.nhc_lever_m),
+            max_yaw_rate: c.nhc_max_yaw_rate_dps.to_radians(),
+        }),
+    }
+}
+
+/// `constraints.nhc_*`: finite, and with NHC on, positive σ, rate and
+/// turn limit and a lever arm of a vehicle's size.
+fn check_nhc(c: &ConstraintSpec, p: &mut Problems) {
     let ok = p.finite("constraints.nhc_rate_hz", &[c.nhc_rate_hz])
         & p.finite("constraints.nhc_sigma_mps", &c.nhc_sigma_mps)
         & p.finite("constraints.nhc_lever_m", &c.nhc_lever_m)
@@ -180,17 +214,10 @@ pub(super) fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints 
             );
         }
     }
-    let still_keys = [
-        ("constraints.zupt_rate_hz", c.zupt_rate_hz),
-        ("constraints.zupt_sigma_mps", c.zupt_sigma_mps),
-        ("constraints.still_window_s", c.still_window_s),
-        (
-            "constraints.still_accel_sigma_mps2",
-            c.still_accel_sigma_mps2,
-        ),
-        ("constraints.still_gyro_rms_dps", c.still_gyro_rms_dps),
-        ("constraints.still_gnss_speed_mps", c.still_gnss_speed_mps),
-    ];
+}
+
+/// `constraints.odometer_*`: finite, and positive with the odometer on.
+fn check_odometer(c: &ConstraintSpec, p: &mut Problems) {
     let odo_ok = p.finite("constraints.odometer_rate_hz", &[c.odometer_rate_hz])
         & p.finite("constraints.odometer_sigma_mps", &[c.odometer_sigma_mps]);
     if odo_ok && c.odometer {
@@ -203,6 +230,24 @@ pub(super) fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints 
             }
         }
     }
+}
+
+/// The stationarity detector's and ZUPT/ZARU's keys: finite, and positive
+/// (the ZARU σ ≥ 0, the window at most 60 s) where ZUPT, ZARU or a fine
+/// alignment uses them.
+fn check_still(spec: &ScenarioSpec, p: &mut Problems) {
+    let c = &spec.constraints;
+    let still_keys = [
+        ("constraints.zupt_rate_hz", c.zupt_rate_hz),
+        ("constraints.zupt_sigma_mps", c.zupt_sigma_mps),
+        ("constraints.still_window_s", c.still_window_s),
+        (
+            "constraints.still_accel_sigma_mps2",
+            c.still_accel_sigma_mps2,
+        ),
+        ("constraints.still_gyro_rms_dps", c.still_gyro_rms_dps),
+        ("constraints.still_gnss_speed_mps", c.still_gnss_speed_mps),
+    ];
     let mut still_ok = p.finite("constraints.zaru_sigma_dps", &[c.zaru_sigma_dps]);
     for (k, v) in still_keys {
         still_ok &= p.finite(k, &[v]);
@@ -231,27 +276,6 @@ pub(super) fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints 
                 format!("must be at most 60 s, got {}", c.still_window_s),
             );
         }
-    }
-    Constraints {
-        zupt: c.zupt.then_some((c.zupt_rate_hz, c.zupt_sigma_mps)),
-        fine_zupt: (c.zupt_rate_hz, c.zupt_sigma_mps),
-        odometer: c
-            .odometer
-            .then_some((c.odometer_rate_hz, c.odometer_sigma_mps)),
-        odometer_lever: Vector3::from(c.nhc_lever_m),
-        zaru: c.zaru.then(|| c.zaru_sigma_dps.to_radians()),
-        still: Still {
-            window_s: c.still_window_s,
-            accel_sigma: c.still_accel_sigma_mps2,
-            gyro_rms: c.still_gyro_rms_dps.to_radians(),
-            gnss_speed: c.still_gnss_speed_mps,
-        },
-        nhc: c.nhc.then(|| Nhc {
-            rate_hz: c.nhc_rate_hz,
-            sigma: nalgebra::Vector2::from(c.nhc_sigma_mps),
-            lever: Vector3::from(c.nhc_lever_m),
-            max_yaw_rate: c.nhc_max_yaw_rate_dps.to_radians(),
-        }),
     }
 }
 
