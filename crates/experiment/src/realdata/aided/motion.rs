@@ -126,7 +126,7 @@ pub(super) fn align_in_motion<const D: usize>(
     let lever = earth.lever_arm;
     let coriolis = 2.0 * site.earth_rate().cross(&(0.5 * (vi + vj)));
     let (att, (roll, pitch), a, v) =
-        attitude_and_velocity(pre, lever, (vi, vj), (window, age_i), coriolis);
+        attitude_and_velocity(f, pre, lever, (vi, vj), (window, age_i), coriolis);
     let a_n = a + coriolis;
     let yaw_sigma = (e.speed_sigma / e.speed).hypot(earth.start_mode.course_sigma);
     let at_rest = f - att.inverse() * a_n;
@@ -188,16 +188,17 @@ pub(super) fn align_in_motion<const D: usize>(
 
 /// The attitude at the start (with its roll and pitch), the IMU's
 /// acceleration over the window and its velocity at the start, from the
+/// window's mean specific force `f` in the body frame at the start and the
 /// antenna's velocities `v_i`, `v_j` over the window of length `Δt` whose
 /// end lags the start by `age_i` (see [`align_in_motion`]).
 fn attitude_and_velocity(
+    f: &Vector3<f64>,
     pre: &ToStart,
     lever: Vector3<f64>,
     (vi, vj): (Vector3<f64>, Vector3<f64>),
     (window, age_i): (f64, f64),
     coriolis: Vector3<f64>,
 ) -> (UnitQuaternion<f64>, (f64, f64), Vector3<f64>, Vector3<f64>) {
-    let f = &pre.turned_mean_f();
     // The antenna's velocity is the IMU's plus the lever arm's, C (ω × l),
     // at the window's ends: taken out of the velocities (and so of the
     // acceleration) with the attitude found, which needs them; three
