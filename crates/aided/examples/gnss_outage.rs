@@ -18,35 +18,14 @@ use sins_strapdown::trajectory::earth::{EarthTruth, MotionStart, Profile, Profil
 use sins_ukf::Ekf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    // Straight runs and turns, 12 segments of 10 s.
-    let segs = (0..12)
-        .map(|i| ProfileSegment {
-            duration: 10.0,
-            accel_body: Vector3::new(if i % 4 == 0 { 0.8 } else { 0.0 }, 0.0, 0.0),
-            euler_rate: Vector3::new(0.0, 0.0, if i % 4 == 2 { 0.15 } else { 0.0 }),
-            oscillation: None,
-        })
-        .collect();
+    let profile = drive()?;
     let start = MotionStart {
         pos: Geodetic::from_degrees(40.0, -105.0, 1600.0),
         velocity_body: Vector3::new(5.0, 0.0, 0.0),
         roll_pitch_yaw: Vector3::new(0.0, 0.0, 0.5),
     };
-    let profile = Profile::new(segs)?;
     let mut truth = EarthTruth::new(&profile, &start);
-    // What the filter assumes of the IMU (a MEMS grade): white noise per
-    // √Hz, a first-order Markov bias, turn-on spreads.
-    let triad = |density: f64, bias: f64| TriadNoise {
-        density: Vector3::repeat(density),
-        bias_markov: Some((Vector3::repeat(bias), 300.0)),
-        bias_walk: Vector3::zeros(),
-        bias_sigma: Vector3::repeat(10.0 * bias),
-        scale_sigma: Vector3::repeat(1e-3),
-    };
-    let noise = ImuNoise {
-        gyro: triad(1e-4, 1e-5),
-        accel: triad(1e-3, 1e-3),
-    };
+    let noise = mems_noise();
     // The IMU's true biases (constant, for a deterministic example).
     let (bg, ba) = (
         Vector3::new(5e-5, -3e-5, 8e-5),
@@ -117,4 +96,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (nav.state().bg - bg).norm()
     );
     Ok(())
+}
+
+/// Straight runs and turns, 12 segments of 10 s.
+fn drive() -> Result<Profile, Box<dyn std::error::Error>> {
+    let segs = (0..12)
+        .map(|i| ProfileSegment {
+            duration: 10.0,
+            accel_body: Vector3::new(if i % 4 == 0 { 0.8 } else { 0.0 }, 0.0, 0.0),
+            euler_rate: Vector3::new(0.0, 0.0, if i % 4 == 2 { 0.15 } else { 0.0 }),
+            oscillation: None,
+        })
+        .collect();
+    Ok(Profile::new(segs)?)
+}
+
+/// What the filter assumes of the IMU (a MEMS grade): white noise per
+/// √Hz, a first-order Markov bias, turn-on spreads.
+fn mems_noise() -> ImuNoise {
+    let triad = |density: f64, bias: f64| TriadNoise {
+        density: Vector3::repeat(density),
+        bias_markov: Some((Vector3::repeat(bias), 300.0)),
+        bias_walk: Vector3::zeros(),
+        bias_sigma: Vector3::repeat(10.0 * bias),
+        scale_sigma: Vector3::repeat(1e-3),
+    };
+    ImuNoise {
+        gyro: triad(1e-4, 1e-5),
+        accel: triad(1e-3, 1e-3),
+    }
 }

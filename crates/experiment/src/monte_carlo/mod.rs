@@ -133,94 +133,130 @@ pub(crate) fn run_groups<'a>(
     } = set;
     let filter = sc.paper_filter(sc.dt(), InitialError::Random, isa);
     let todo = plan.count.saturating_sub(plan.skip);
-    let total_runs: u64 = (plan.skip..plan.count)
-        .map(|p| group_range(plan.group(p), runs).count() as u64)
-        .sum();
     let threads = threads.clamp(1, usize::try_from(todo).unwrap_or(usize::MAX).max(1));
-    let next = AtomicU64::new(plan.skip);
-    let done = AtomicU64::new(0);
-    let reduction = Mutex::new(Reduction {
-        next: plan.skip,
-        pending: BTreeMap::new(),
-        plan,
-        consume,
-    });
-    let first_error: Mutex<Option<RunError>> = Mutex::new(None);
-    let start = Instant::now();
-    // A worker takes position p only while p < (next position to reduce) +
-    // WINDOW: at most WINDOW groups' sums wait at any time, whatever the
-    // number of realisations and however uneven the groups' run times.
-    let window = 2 * threads as u64;
-    let ready = Condvar::new();
-    let fail = |e: RunError| {
-        first_error
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .get_or_insert(e);
-        next.store(plan.count, Ordering::Relaxed);
-        ready.notify_all();
+    let pool = Pool {
+        count: plan.count,
+        total_runs: (plan.skip..plan.count)
+            .map(|p| group_range(plan.group(p), runs).count() as u64)
+            .sum(),
+        window: 2 * threads as u64,
+        next: AtomicU64::new(plan.skip),
+        done: AtomicU64::new(0),
+        reduction: Mutex::new(Reduction {
+            next: plan.skip,
+            pending: BTreeMap::new(),
+            plan,
+            consume,
+        }),
+        ready: Condvar::new(),
+        first_error: Mutex::new(None),
     };
+    let start = Instant::now();
     std::thread::scope(|s| {
         for _ in 0..threads {
             s.spawn(|| {
-                loop {
-                    if crate::stop::requested() {
-                        fail(RunError::Interrupted {
-                            done: done.load(Ordering::Relaxed),
-                            runs: total_runs,
-                        });
-                        break;
-                    }
-                    let p = {
-                        let mut red = reduction.lock().unwrap_or_else(PoisonError::into_inner);
-                        loop {
-                            let p = next.load(Ordering::Relaxed);
-                            if p >= plan.count || p < red.next + window {
-                                next.store((p + 1).min(plan.count), Ordering::Relaxed);
-                                break p;
-                            }
-                            red = ready.wait(red).unwrap_or_else(PoisonError::into_inner);
-                        }
-                    };
-                    if p >= plan.count {
-                        break;
-                    }
-                    let g = plan.group(p);
-                    let indices: Vec<u64> = group_range(g, runs).collect();
+                while let Some(p) = pool.claim() {
+                    let indices: Vec<u64> = group_range(plan.group(p), runs).collect();
                     let result = match sc.earth() {
                         Some(e) => Ok(run_earth_group(sc, e, seed, &indices, observer)),
                         None => run_group(sc, &filter, seed, &indices, observer),
                     };
-                    let pushed = result.and_then(|sums| {
-                        reduction
-                            .lock()
-                            .unwrap_or_else(PoisonError::into_inner)
-                            .push(p, sums)
-                    });
-                    match pushed {
-                        Ok(()) => {
-                            ready.notify_all();
-                            for &i in &indices {
-                                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                                observer.realisation_done(i, n, total_runs);
-                            }
-                        }
-                        Err(e) => {
-                            fail(e);
-                            break;
-                        }
+                    if let Err(e) = result.and_then(|sums| pool.reduce(p, sums, &indices, observer))
+                    {
+                        pool.fail(e);
+                        break;
                     }
                 }
             });
         }
     });
     let wall = start.elapsed().as_secs_f64();
-    match first_error
+    match pool
+        .first_error
         .into_inner()
         .unwrap_or_else(PoisonError::into_inner)
     {
         Some(e) => Err(e),
         None => Ok((wall, threads)),
+    }
+}
+
+/// What the workers of [`run_groups`] share: the next plan position to
+/// take, the reduction in plan order, and the first error.
+struct Pool<'a> {
+    /// Plan positions: `0..count`.
+    count: u64,
+    /// Realisations in the positions to run (for progress).
+    total_runs: u64,
+    /// A worker takes position `p` only while `p` is less than the next
+    /// position to reduce plus `window`: at most that many groups' sums
+    /// wait at any time, whatever the number of realisations and however
+    /// uneven the groups' run times.
+    window: u64,
+    next: AtomicU64,
+    /// Realisations finished.
+    done: AtomicU64,
+    reduction: Mutex<Reduction<'a>>,
+    /// Signalled when a group is reduced or the run fails.
+    ready: Condvar,
+    first_error: Mutex<Option<RunError>>,
+}
+
+impl Pool<'_> {
+    /// The next plan position for a worker, waiting while it would run too
+    /// far ahead of the reduction; `None` when every position is taken, the
+    /// run failed or a stop was requested (which fails it).
+    fn claim(&self) -> Option<u64> {
+        if crate::stop::requested() {
+            self.fail(RunError::Interrupted {
+                done: self.done.load(Ordering::Relaxed),
+                runs: self.total_runs,
+            });
+            return None;
+        }
+        let mut red = self
+            .reduction
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        loop {
+            let p = self.next.load(Ordering::Relaxed);
+            if p >= self.count || p < red.next + self.window {
+                self.next.store((p + 1).min(self.count), Ordering::Relaxed);
+                return (p < self.count).then_some(p);
+            }
+            red = self.ready.wait(red).unwrap_or_else(PoisonError::into_inner);
+        }
+    }
+
+    /// Hands position `p`'s sums to the reduction and reports its
+    /// realisations done.
+    fn reduce(
+        &self,
+        p: u64,
+        sums: GroupSums,
+        indices: &[u64],
+        observer: &dyn Observer,
+    ) -> Result<(), RunError> {
+        self.reduction
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .push(p, sums)?;
+        self.ready.notify_all();
+        for &i in indices {
+            let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+            observer.realisation_done(i, n, self.total_runs);
+        }
+        Ok(())
+    }
+
+    /// Keeps the first error and stops every worker at its next claim.
+    fn fail(&self, e: RunError) {
+        self.first_error
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .get_or_insert(e);
+        self.next.store(self.count, Ordering::Relaxed);
+        self.ready.notify_all();
     }
 }
 

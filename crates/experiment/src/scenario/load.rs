@@ -211,9 +211,54 @@ pub(crate) fn top_table(path: &Path) -> Result<toml::Table, ScenarioError> {
 /// a sweep's file without its `[sweep]`).
 pub(crate) fn load_chain(
     path: &Path,
-    mut first: Option<toml::Table>,
+    first: Option<toml::Table>,
     overrides: &Overrides,
 ) -> Result<(ScenarioSpec, Origins), ScenarioError> {
+    let chain = read_chain(path, first)?;
+    // Check each file on its own first, so that a renamed or unknown key or
+    // a wrong type is reported against the file that holds it.
+    for (p, t) in &chain {
+        let old = renamed(t);
+        if !old.is_empty() {
+            return Err(ScenarioError::Invalid {
+                path: p.clone(),
+                problems: old,
+            });
+        }
+        let mut alone = defaults();
+        merge(&mut alone, t.clone(), "");
+        from_table(alone, p)?;
+    }
+    let mut merged = defaults();
+    let mut origins = Origins::new();
+    trace(&merged, "", "default", &mut origins);
+    for (file, t) in chain.into_iter().rev() {
+        let preset = sensor_preset(&t).map(str::to_owned);
+        if let Some(p) = preset
+            && reset_overlays_on_new_preset(&mut merged, &p)
+        {
+            dropped(&mut origins, &file.display().to_string());
+        }
+        trace(&t, "", &file.display().to_string(), &mut origins);
+        merge(&mut merged, t, "");
+    }
+    for key in overrides.keys() {
+        if key == "sensor.preset" && sensor_preset(&merged) != overrides.value_str(key) {
+            dropped(&mut origins, "override");
+        }
+        origins.insert(key.to_owned(), "override".to_owned());
+    }
+    finish(merged, overrides, path).map(|spec| (spec, origins))
+}
+
+/// The files of `path`'s `base` chain, `path` first (its table `first` when
+/// given), each with its log and preset paths resolved against its own
+/// directory and its `base` key removed: a file that cannot be read, a
+/// loop, a sweep or a `base` that is not a string is an error.
+fn read_chain(
+    path: &Path,
+    mut first: Option<toml::Table>,
+) -> Result<Vec<(PathBuf, toml::Table)>, ScenarioError> {
     let mut chain: Vec<(PathBuf, toml::Table)> = Vec::new();
     let mut seen: Vec<PathBuf> = Vec::new();
     let mut next = Some(path.to_owned());
@@ -275,40 +320,7 @@ pub(crate) fn load_chain(
         chain.push((p.clone(), table));
         seen.push(canonical);
     }
-    // Check each file on its own first, so that a renamed or unknown key or
-    // a wrong type is reported against the file that holds it.
-    for (p, t) in &chain {
-        let old = renamed(t);
-        if !old.is_empty() {
-            return Err(ScenarioError::Invalid {
-                path: p.clone(),
-                problems: old,
-            });
-        }
-        let mut alone = defaults();
-        merge(&mut alone, t.clone(), "");
-        from_table(alone, p)?;
-    }
-    let mut merged = defaults();
-    let mut origins = Origins::new();
-    trace(&merged, "", "default", &mut origins);
-    for (file, t) in chain.into_iter().rev() {
-        let preset = sensor_preset(&t).map(str::to_owned);
-        if let Some(p) = preset
-            && reset_overlays_on_new_preset(&mut merged, &p)
-        {
-            dropped(&mut origins, &file.display().to_string());
-        }
-        trace(&t, "", &file.display().to_string(), &mut origins);
-        merge(&mut merged, t, "");
-    }
-    for key in overrides.keys() {
-        if key == "sensor.preset" && sensor_preset(&merged) != overrides.value_str(key) {
-            dropped(&mut origins, "override");
-        }
-        origins.insert(key.to_owned(), "override".to_owned());
-    }
-    finish(merged, overrides, path).map(|spec| (spec, origins))
+    Ok(chain)
 }
 
 /// The `sensor.preset` a table sets, if it sets one.

@@ -381,7 +381,7 @@ pub fn run_shard(
         rows: nrows as u64,
         warnings: sc.warnings().to_vec(),
     };
-    let (mut cp, _lock) = prepare(dir, &header, scenario_toml)?;
+    let (cp, _lock) = prepare(dir, &header, scenario_toml)?;
     let realisations = shard.realisations(set.runs);
     if cp.groups_done == count {
         // Finished: nothing to do, and nothing is touched.
@@ -413,56 +413,88 @@ pub fn run_shard(
         skip: cp.groups_done,
         count: end,
     };
-    let cp_path = dir.join("checkpoint.json");
-    let impl_name = implementation(sc, opts.isa);
-    let before = cp.filter_wall_s;
-    let started = Instant::now();
-    let mut writer = BufWriter::new(file);
-    let mut state = (0u64, cp.bytes, Instant::now(), Vec::new());
-    let save = |writer: &mut BufWriter<File>,
-                cp: &mut Checkpoint,
-                done: u64,
-                bytes: u64,
-                threads: usize|
-     -> Result<(), RunError> {
-        writer.flush().map_err(io_err(&data))?;
-        writer.get_ref().sync_data().map_err(io_err(&data))?;
-        cp.groups_done = done;
-        cp.bytes = bytes;
-        cp.filter_wall_s = before + started.elapsed().as_secs_f64();
-        cp.threads = cp.threads.max(threads);
-        cp.implementation.clone_from(&impl_name);
-        write_atomic(&cp_path, json_pretty(cp).as_bytes())
+    let mut out = Appender {
+        writer: BufWriter::new(file),
+        data,
+        cp_path: dir.join("checkpoint.json"),
+        implementation: implementation(sc, opts.isa),
+        wall_before: cp.filter_wall_s,
+        started: Instant::now(),
+        done: resumed_from,
+        bytes: cp.bytes,
+        last_save: Instant::now(),
+        buf: Vec::new(),
+        cp,
     };
     let result = {
-        let (added, bytes, last, buf) = &mut state;
-        let writer = &mut writer;
-        let cp = &mut cp;
         let threads = set.threads;
-        let mut consume = |g: u64, s: GroupSums| -> Result<(), RunError> {
-            encode(g, &s, buf);
-            writer.write_all(buf).map_err(io_err(&data))?;
-            *added += 1;
-            *bytes += buf.len() as u64;
-            if last.elapsed().as_secs_f64() >= 1.0 {
-                save(writer, cp, resumed_from + *added, *bytes, threads)?;
-                *last = Instant::now();
-            }
-            Ok(())
-        };
+        let mut consume = |g: u64, s: GroupSums| out.append(g, &s, threads);
         run_groups(sc, set, opts.isa, plan, observer, &mut consume)
     };
-    let (added, bytes, _, _) = state;
-    let threads = result.as_ref().map_or(set.threads, |&(_, t)| t);
-    save(&mut writer, &mut cp, resumed_from + added, bytes, threads)?;
+    out.save(result.as_ref().map_or(set.threads, |&(_, t)| t))?;
     result?;
     Ok(ShardOutcome {
-        groups_done: cp.groups_done,
+        groups_done: out.cp.groups_done,
         groups: count,
         resumed_from,
         realisations,
-        filter_wall_s: cp.filter_wall_s,
+        filter_wall_s: out.cp.filter_wall_s,
     })
+}
+
+/// Appends a shard's finished groups to `groups.bin` and checkpoints them:
+/// after the data is on disk, at most once a second and at the end.
+struct Appender {
+    writer: BufWriter<File>,
+    /// `groups.bin`'s path (for errors).
+    data: std::path::PathBuf,
+    cp_path: std::path::PathBuf,
+    cp: Checkpoint,
+    implementation: String,
+    /// The time spent by earlier runs of the shard, s.
+    wall_before: f64,
+    started: Instant,
+    /// Groups and bytes of `groups.bin` written so far (counting earlier
+    /// runs').
+    done: u64,
+    bytes: u64,
+    last_save: Instant,
+    /// The record being encoded.
+    buf: Vec<u8>,
+}
+
+impl Appender {
+    /// Writes group `g`'s record, checkpointing when a second has passed.
+    fn append(&mut self, g: u64, s: &GroupSums, threads: usize) -> Result<(), RunError> {
+        encode(g, s, &mut self.buf);
+        self.writer
+            .write_all(&self.buf)
+            .map_err(io_err(&self.data))?;
+        self.done += 1;
+        self.bytes += self.buf.len() as u64;
+        if self.last_save.elapsed().as_secs_f64() >= 1.0 {
+            self.save(threads)?;
+            self.last_save = Instant::now();
+        }
+        Ok(())
+    }
+
+    /// Puts what was written on disk, then replaces the checkpoint that
+    /// counts it.
+    fn save(&mut self, threads: usize) -> Result<(), RunError> {
+        self.writer.flush().map_err(io_err(&self.data))?;
+        self.writer
+            .get_ref()
+            .sync_data()
+            .map_err(io_err(&self.data))?;
+        let cp = &mut self.cp;
+        cp.groups_done = self.done;
+        cp.bytes = self.bytes;
+        cp.filter_wall_s = self.wall_before + self.started.elapsed().as_secs_f64();
+        cp.threads = cp.threads.max(threads);
+        cp.implementation.clone_from(&self.implementation);
+        write_atomic(&self.cp_path, json_pretty(cp).as_bytes())
+    }
 }
 
 /// `dir/groups.bin` opened for appending after the last checkpointed group:

@@ -19,7 +19,7 @@ use super::report::{
 };
 use super::runner::{Runner, Standing, YawInfo};
 use super::sampler::{self, Sampler};
-use super::smooth::{Smoothing, smooth_outputs};
+use super::smooth::{Forward, Smoothing, smooth_outputs};
 use super::start::{self, Heading, Method};
 use crate::realdata::LogRunError;
 use crate::scenario::{AidedFilter, EarthSettings, Scenario};
@@ -83,30 +83,17 @@ where
     let (start_idx, method) = start::choose(earth, &mut inp, &mut warnings)?;
     let t_start = inp.epochs[start_idx].t;
     let clock = inp.clock;
-    let (last_gnss, imu_first) = (inp.last_gnss, inp.imu_first);
     let truth = inp.truth.take();
     let mut sampler = Sampler::new(inp.imu, earth);
     let dt = sampler.dt();
-    let (from, window) = match method {
-        Method::Motion { from } => {
-            let w = motion::window(earth, &inp.epochs, (start_idx, from));
-            (w.0, Some(w))
-        }
-        _ => (imu_first.max(0.0), None),
-    };
-    let pre = sampler::read_to_start(&mut sampler, from, window, t_start)?;
-    let Some((first_inc, first_t, first_odo)) = pre.carry else {
-        return Err(input(format!(
-            "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s GPS: \
-             if it does not overlap the GNSS log ({:.3} … {:.3} s GPS) in time, check \
-             imu.time_offset_s, log.imu_start_gps_s, log.gps_week",
-            inputs::imu_name(earth),
-            clock.gps(sampler.prev_t.unwrap_or(imu_first)),
-            clock.gps(t_start),
-            clock.gps(0.0),
-            clock.gps(last_gnss)
-        )));
-    };
+    let span = (inp.imu_first, inp.last_gnss);
+    let (pre, (first_inc, first_t, first_odo)) = imu_to_start(
+        earth,
+        &mut sampler,
+        &inp.epochs,
+        (start_idx, method),
+        (&clock, span),
+    )?;
     let (x0, p0, found, static_s, heading) =
         start_state::<D>(earth, af, &inp.epochs, start_idx, &pre, method)?;
     let yaw0 = x0.nav.euler().yaw;
@@ -133,48 +120,112 @@ where
         st
     });
     let smoothed = smooth_outputs(&mut r, earth)?;
-    let (outages_csv, scores) = score(&r.results, &inp.windows, &clock, r.truth.is_some());
-    let forward_scores = smoothed
+    let start = start_summary(&method, &clock, t_start, static_s, &found, heading, r.yaw);
+    let done = Done {
+        counts: counts(r.nav.counts(), &r, still.as_ref(), start_idx),
+        smoother_nodes: r.nav.filter().nodes(),
+        still,
+        smoothed,
+        wall_s: wall.elapsed().as_secs_f64(),
+        warnings,
+    };
+    Ok(assemble(sc, af, r, &inp.windows, start, done))
+}
+
+/// The IMU log read up to the filter's start (summing the standing period
+/// or the in-motion window, see [`sampler::read_to_start`]), and the
+/// interval that carries over the start; an error when the log ends first.
+/// `span` is the IMU log's first time and the last GNSS epoch's.
+fn imu_to_start(
+    earth: &EarthSettings,
+    sampler: &mut Sampler,
+    epochs: &[Epoch],
+    (start_idx, method): (usize, Method),
+    (clock, (imu_first, last_gnss)): (&Clock, (f64, f64)),
+) -> Result<(sampler::ToStart, sampler::Carry), LogRunError> {
+    let t_start = epochs[start_idx].t;
+    let (from, window) = match method {
+        Method::Motion { from } => {
+            let w = motion::window(earth, epochs, (start_idx, from));
+            (w.0, Some(w))
+        }
+        _ => (imu_first.max(0.0), None),
+    };
+    let pre = sampler::read_to_start(sampler, from, window, t_start)?;
+    match pre.carry {
+        Some(carry) => Ok((pre, carry)),
+        None => Err(input(format!(
+            "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s GPS: \
+             if it does not overlap the GNSS log ({:.3} … {:.3} s GPS) in time, check \
+             imu.time_offset_s, log.imu_start_gps_s, log.gps_week",
+            inputs::imu_name(earth),
+            clock.gps(sampler.prev_t.unwrap_or(imu_first)),
+            clock.gps(t_start),
+            clock.gps(0.0),
+            clock.gps(last_gnss)
+        ))),
+    }
+}
+
+/// What a finished run hands to [`assemble`] besides the runner.
+struct Done {
+    counts: CountSummary,
+    smoother_nodes: Option<usize>,
+    still: Option<StillState>,
+    smoothed: Option<Forward>,
+    wall_s: f64,
+    warnings: Vec<String>,
+}
+
+/// The run's outputs: the scores of the forward (and smoothed) solution
+/// over the outages `windows`, `summary.json` and the CSV texts.
+fn assemble<F, const D: usize>(
+    sc: &Scenario,
+    af: &AidedFilter,
+    r: Runner<'_, F, D>,
+    windows: &[(f64, f64)],
+    start: StartSummary,
+    done: Done,
+) -> AidedRun {
+    let trajectory = r.truth.is_some();
+    let (outages_csv, scores) = score(&r.results, windows, &r.out.clock, trajectory);
+    let forward_scores = done
+        .smoothed
         .as_ref()
-        .and_then(|(_, fw, _)| score(fw, &inp.windows, &clock, r.truth.is_some()).1);
+        .and_then(|(_, fw, _)| score(fw, windows, &r.out.clock, trajectory).1);
     let summary = AidedSummary {
         scenario: sc.name().to_owned(),
         filter: af.kind.name().to_owned(),
         states: D,
         imu_samples: r.samples,
         gnss_epochs: r.epochs.len(),
-        start: start_summary(&method, &clock, t_start, static_s, &found, heading, r.yaw),
-        counts: counts(r.nav.counts(), &r, still.as_ref(), start_idx),
-        still: still.map(|s| StillSummary {
+        start,
+        counts: done.counts,
+        still: done.still.map(|s| StillSummary {
             still_s: s.still_s,
             vetoed_s: s.vetoed_s,
             zaru_sigma_dps: s.zaru_sigma.to_degrees(),
             periods_s: s.periods.iter().map(|(a, b)| [*a, *b]).collect(),
         }),
         nis: nis_summary(&r.pos_nis, &r.vel_nis),
-        smoothed: smoothed.is_some(),
-        backward_s: smoothed.as_ref().map(|s| s.2),
-        smoother_nodes: r.nav.filter().nodes(),
+        smoothed: done.smoothed.is_some(),
+        backward_s: done.smoothed.as_ref().map(|s| s.2),
+        smoother_nodes: done.smoother_nodes,
         scores,
         forward_scores,
-        wall_s: wall.elapsed().as_secs_f64(),
+        wall_s: done.wall_s,
     };
-    let epochs = epoch_errors(&r.results, r.epochs);
-    let (nav, forward) = match smoothed {
-        Some((forward_nav, _, _)) => (r.out.nav.into_string(), Some(forward_nav)),
-        None => (r.out.nav.into_string(), None),
-    };
-    Ok(AidedRun {
-        nav,
-        forward,
+    AidedRun {
+        epochs: epoch_errors(&r.results, r.epochs),
+        nav: r.out.nav.into_string(),
+        forward: done.smoothed.map(|(forward_nav, _, _)| forward_nav),
         outages: outages_csv,
         updates: r.out.updates.into_string(),
         states: r.out.states.into_string(),
         summary,
-        epochs,
         gnss_speed: r.epochs.iter().map(|e| (e.t, e.speed)).collect(),
-        warnings,
-    })
+        warnings: done.warnings,
+    }
 }
 
 /// How the runner starts: whether the start epoch's fix is the

@@ -83,6 +83,10 @@ impl Sampler {
     }
 }
 
+/// The IMU interval that spans the filter's start: its increment, its end
+/// time and its odometer reading.
+pub(super) type Carry = (Increment, f64, Option<f64>);
+
 /// What the IMU gave up to the start: the standing period's sums of
 /// specific force and rate (body axes) and their count, and the part after
 /// the start of the interval that holds it (with that interval's end).
@@ -90,7 +94,7 @@ pub(super) struct ToStart {
     pub(super) sum_f: Vector3<f64>,
     pub(super) sum_w: Vector3<f64>,
     pub(super) n: u64,
-    pub(super) carry: Option<(Increment, f64, Option<f64>)>,
+    pub(super) carry: Option<Carry>,
     /// The velocity increments of the samples inside the in-motion
     /// window, in the body frame at the window's start (each turned by the
     /// gyros' rotation since), that rotation on to the start (`t_start`),

@@ -251,7 +251,35 @@ pub(super) fn align<const D: usize>(
         compass,
         sigma: compass_sigma,
     };
+    let yaw_sigma = if compass {
+        compass_sigma
+    } else {
+        UNKNOWN_YAW_SIGMA
+    };
+    let sigma = standing_sigma(earth, af, e, static_s, (level, yaw_sigma));
     let lever = earth.lever_arm;
+    let mut x = InsState::new(EarthNav {
+        pos: pos.offset_ned(&-(att * lever)),
+        vel: e.rec.vel.map_or(Vector3::zeros(), |(v, _)| v),
+        att,
+    });
+    x.bg = bg0;
+    x.ba = a.accel_bias;
+    Ok((x, aligned_covariance::<D>(&att, g, &sigma), a, heading))
+}
+
+/// The aligned state's σ after a standing period of `static_s` seconds at
+/// the start epoch `e`, with the levelling's and the heading's σ (rad).
+fn standing_sigma(
+    earth: &EarthSettings,
+    af: &AidedFilter,
+    e: &Epoch,
+    static_s: f64,
+    (level, yaw): (f64, f64),
+) -> AlignmentSigma {
+    let n = &af.noise;
+    let avg = |d: &Vector3<f64>| d / static_s.sqrt();
+    let gm = n.gyro.bias_markov.map_or_else(Vector3::zeros, |(s, _)| s);
     // The gyro bias after averaging: the white noise over the period, and
     // the in-run instability on top.
     let bg_sigma = avg(&n.gyro.density)
@@ -263,15 +291,11 @@ pub(super) fn align<const D: usize>(
             .diagonal()
             .map(f64::sqrt)
     });
-    let sigma = AlignmentSigma {
-        position: pc.diagonal().map(|v| v.sqrt() + lever.norm()),
+    AlignmentSigma {
+        position: pc.diagonal().map(|v| v.sqrt() + earth.lever_arm.norm()),
         velocity: vel_sigma.map(|v| v.max(0.01)),
         level,
-        yaw: if compass {
-            compass_sigma
-        } else {
-            UNKNOWN_YAW_SIGMA
-        },
+        yaw,
         gyro_bias: bg_sigma,
         accel_bias: n.accel.bias_sigma.map(|v| v.max(1e-3)),
         accel_bias_vertical: (avg(&n.accel.density).max())
@@ -279,15 +303,7 @@ pub(super) fn align<const D: usize>(
             .max(1e-4),
         gyro_scale: n.gyro.scale_sigma.map(|v| v.max(1e-4)),
         accel_scale: n.accel.scale_sigma.map(|v| v.max(1e-4)),
-    };
-    let mut x = InsState::new(EarthNav {
-        pos: pos.offset_ned(&-(att * lever)),
-        vel: e.rec.vel.map_or(Vector3::zeros(), |(v, _)| v),
-        att,
-    });
-    x.bg = bg0;
-    x.ba = a.accel_bias;
-    Ok((x, aligned_covariance::<D>(&att, g, &sigma), a, heading))
+    }
 }
 
 /// Whether the standing period's gyrocompass set the heading, and its

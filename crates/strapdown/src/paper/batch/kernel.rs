@@ -148,18 +148,57 @@ pub(super) fn predict<const N: usize, const L: usize>(
     prm: &Params,
 ) -> [bool; L] {
     let ok = cholesky(&b.p, &mut b.l, &mut b.inv, N, N);
-    let g = prm.sigma.gamma;
     let w = prm.sigma.w;
     let mut u0 = [Lanes::ZERO; 10];
     u0.copy_from_slice(&b.x[U0..NL]);
     let phi0 = phi(&u0, prm);
-    // Deviations from the centre value, e = φ(χ) − φ(x̂) (small: no
-    // cancellation), summed on the fly: s1 = Σ e, s2 = Σ e eᵀ (lower).
     let mut s1 = [Lanes::ZERO; NQ];
     let mut s2 = [[Lanes::ZERO; NQ]; NQ];
+    sigma_deviations(b, prm, (&u0, &phi0), (&mut s1, &mut s2));
+    // The mean: φ̄ = φ(x̂) + ē, ē = W s1 (the centre and the columns i ≥ 16
+    // have e = 0). C = Σ W_c,i (eᵢ − ē)(eᵢ − ē)ᵀ = W s2 + (ΣW_c − 2) ē ēᵀ.
+    let mut ebar = [Lanes::ZERO; NQ];
+    let mut mean = [Lanes::ZERO; NQ];
+    for k in 0..NQ {
+        ebar[k] = s1[k] * w;
+        mean[k] = phi0[k] + ebar[k];
+    }
+    let wc_rest = prm.sigma.wc0 + 2.0 * w * N as f64 - 2.0;
+    // C[k][m] (m ≤ k), computed where it is added (no 7 × 7 array).
+    let c = |k: usize, m: usize| s2[k][m] * w + ebar[k] * ebar[m] * wc_rest;
+    cross_term(b, w * prm.sigma.gamma, prm.dt);
+    // x⁻.
+    let dt = prm.dt;
+    for i in 0..3 {
+        b.x[i] += b.x[3 + i] * dt;
+    }
+    for k in 0..NQ {
+        b.x[NQ0 + k] += mean[k];
+    }
+    propagate_covariance(&mut b.p, &b.m, c, dt);
+    for i in 0..N {
+        b.p[i][i] += Lanes::splat(prm.qd[i]);
+    }
+    ok
+}
+
+/// `φ` at the sigma points `x̂ ± γ Lᵢ` of the columns `i < 16` (the others
+/// leave its inputs at the centre), from the centre's inputs `u0` and value
+/// `phi0`: stores `Dᵢ = φ(χ⁺ᵢ) − φ(χ⁻ᵢ)` in `b.d` and adds up the
+/// deviations `e = φ(χ) − φ(x̂)` (small: no cancellation) into the zeroed
+/// sums `s1 = Σ e` and `s2 = Σ e eᵀ` (lower triangle).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn sigma_deviations<const N: usize, const L: usize>(
+    b: &mut Batch<N, L>,
+    prm: &Params,
+    (u0, phi0): (&[Lanes<L>; 10], &[Lanes<L>; NQ]),
+    (s1, s2): (&mut [Lanes<L>; NQ], &mut [[Lanes<L>; NQ]; NQ]),
+) {
+    let g = prm.sigma.gamma;
     for i in 0..NL {
-        let mut up = u0;
-        let mut um = u0;
+        let mut up = *u0;
+        let mut um = *u0;
         for r in i.max(U0)..NL {
             let s = b.l[r][i] * g;
             up[r - U0] += s;
@@ -181,19 +220,12 @@ pub(super) fn predict<const N: usize, const L: usize>(
             }
         }
     }
-    // The mean: φ̄ = φ(x̂) + ē, ē = W s1 (the centre and the columns i ≥ 16
-    // have e = 0). C = Σ W_c,i (eᵢ − ē)(eᵢ − ē)ᵀ = W s2 + (ΣW_c − 2) ē ēᵀ.
-    let mut ebar = [Lanes::ZERO; NQ];
-    let mut mean = [Lanes::ZERO; NQ];
-    for k in 0..NQ {
-        ebar[k] = s1[k] * w;
-        mean[k] = phi0[k] + ebar[k];
-    }
-    let wc_rest = prm.sigma.wc0 + 2.0 * w * N as f64 - 2.0;
-    // C[k][m] (m ≤ k), computed where it is added below (no 7 × 7 array).
-    let c = |k: usize, m: usize| s2[k][m] * w + ebar[k] * ebar[m] * wc_rest;
-    // M = W γ Σᵢ Lᵢ Dᵢᵀ (N × 7), then G = F M.
-    let wg = w * g;
+}
+
+/// `G = F M` into `b.m`, with `M = W γ Σᵢ Lᵢ Dᵢᵀ` (`N × 7`; `wg = W γ`) and
+/// `F` adding `dt` times the `V` rows to the `r` rows.
+#[inline(always)]
+fn cross_term<const N: usize, const L: usize>(b: &mut Batch<N, L>, wg: f64, dt: f64) {
     for r in 0..N {
         let mut acc = [Lanes::ZERO; NQ];
         for i in 0..=r.min(NL - 1) {
@@ -206,21 +238,23 @@ pub(super) fn predict<const N: usize, const L: usize>(
             b.m[r][k] = acc[k] * wg;
         }
     }
-    let dt = prm.dt;
     for r in 0..3 {
         for k in 0..NQ {
             b.m[r][k] += b.m[r + 3][k] * dt;
         }
     }
-    // x⁻.
-    for i in 0..3 {
-        b.x[i] += b.x[3 + i] * dt;
-    }
-    for k in 0..NQ {
-        b.x[NQ0 + k] += mean[k];
-    }
-    // F P Fᵀ in place: the r–r block first (it reads the r–V entries).
-    let p = &mut b.p;
+}
+
+/// `P ← F P Fᵀ + G Eᵀ + E Gᵀ + E C Eᵀ` in place (lower triangle), `G = m`
+/// and `C(k, m)` for `m ≤ k`.
+#[inline(always)]
+fn propagate_covariance<const N: usize, const L: usize>(
+    p: &mut M<N, L>,
+    m: &[[Lanes<L>; NQ]; N],
+    c: impl Fn(usize, usize) -> Lanes<L>,
+    dt: f64,
+) {
+    // F P Fᵀ: the r–r block first (it reads the r–V entries).
     for i in 0..3 {
         for j in 0..=i {
             p[i][j] = p[i][j] + (p[i + 3][j] + p[j + 3][i]) * dt + p[i + 3][j + 3] * (dt * dt);
@@ -232,24 +266,19 @@ pub(super) fn predict<const N: usize, const L: usize>(
             p[i][j] += pv * dt;
         }
     }
-    // + G Eᵀ + E Gᵀ + E C Eᵀ.
     for i in 0..N {
         for j in NQ0..(i + 1).min(NQ0 + NQ) {
-            p[i][j] += b.m[i][j - NQ0];
+            p[i][j] += m[i][j - NQ0];
         }
         if (NQ0..NQ0 + NQ).contains(&i) {
             for j in 0..=i {
-                p[i][j] += b.m[j][i - NQ0];
+                p[i][j] += m[j][i - NQ0];
             }
             for j in NQ0..=i {
                 p[i][j] += c(i - NQ0, j - NQ0);
             }
         }
     }
-    for i in 0..N {
-        p[i][i] += Lanes::splat(prm.qd[i]);
-    }
-    ok
 }
 
 /// Update (algorithm §5 step 2) in closed form, exact in exact arithmetic for
@@ -282,86 +311,20 @@ pub(super) fn update<const N: usize, const L: usize>(
     let mut st = Status::default();
     let mut s = [[Lanes::ZERO; 6]; 6];
     let mut nu = [Lanes::ZERO; 6];
-    let h0 = SPECIFIC_FORCE.start;
     if N < GYRO_BIAS.end {
-        for r in 0..N {
-            for c in 0..6 {
-                b.pxz[r][c] = sym(&b.p, r, h0 + c);
-            }
-        }
-        for c in 0..6 {
-            for d in 0..=c {
-                s[c][d] = b.p[h0 + c][h0 + d];
-            }
-            nu[c] = z[c] - b.x[h0 + c];
-        }
+        innovation_linear(b, z, &mut s, &mut nu);
     } else {
         // Only rows ≤ 21 (the scale factors) and columns < 16 of the factor
         // enter; the full `P` is checked by the next prediction.
         st.update_cov = cholesky(&b.p, &mut b.l, &mut b.inv, UPDATE_ROWS, NL);
-        let g2 = prm.sigma.gamma * prm.sigma.gamma;
-        let mut jc = [(Lanes::ZERO, Lanes::ZERO); 6];
-        let mut pc = [Lanes::ZERO; 6];
-        for c in 0..6 {
-            let (ai, si, bi) = meas_rows(c);
-            let (a, sf, bias) = (b.x[ai], b.x[si], b.x[bi]);
-            jc[c] = (Lanes::splat(1.0) + sf, a);
-            pc[c] = b.p[si][ai];
-            nu[c] = z[c] - (sensor_output(a, sf, bias) + pc[c]);
-            for r in 0..N {
-                b.pxz[r][c] =
-                    jc[c].0 * sym(&b.p, r, ai) + jc[c].1 * sym(&b.p, r, si) + sym(&b.p, r, bi);
-            }
-        }
-        // w_{i,c} (zero for i > a_c); every entry written once, no zeroing
-        // pass first.
-        let wv: [[Lanes<L>; 6]; NL] = std::array::from_fn(|i| {
-            std::array::from_fn(|c| {
-                let (ai, si, _) = meas_rows(c);
-                if i <= ai {
-                    b.l[ai][i] * b.l[si][i] * g2
-                } else {
-                    Lanes::ZERO
-                }
-            })
-        });
-        let w = prm.sigma.w;
-        let far = prm.sigma.wc0 + 2.0 * w * (N - NL) as f64;
-        for c in 0..6 {
-            let (ai, si, bi) = meas_rows(c);
-            for d in 0..=c {
-                let jpj = jc[c].0 * b.pxz[ai][d] + jc[c].1 * b.pxz[si][d] + b.pxz[bi][d];
-                let mut q = Lanes::ZERO;
-                for wi in &wv {
-                    q += (wi[c] - pc[c]) * (wi[d] - pc[d]);
-                }
-                s[c][d] = jpj + pc[c] * pc[d] * far + q * (2.0 * w);
-            }
-        }
+        innovation_bilinear(b, prm, z, &mut s, &mut nu);
     }
     for c in 0..6 {
         s[c][c] += Lanes::splat(prm.rd[c]);
     }
-    // S = Lₛ Lₛᵀ (6 × 6).
     let mut ls = [[Lanes::ZERO; 6]; 6];
     let mut linv = [Lanes::ZERO; 6];
-    st.innovation_cov = [true; L];
-    for i in 0..6 {
-        for j in 0..=i {
-            let mut v = s[i][j];
-            for k in 0..j {
-                v -= ls[i][k] * ls[j][k];
-            }
-            if i == j {
-                and(&mut st.innovation_cov, v.positive_finite());
-                let d = v.sqrt();
-                ls[i][i] = d;
-                linv[i] = Lanes::splat(1.0) / d;
-            } else {
-                ls[i][j] = v * linv[j];
-            }
-        }
-    }
+    st.innovation_cov = factor6(&s, &mut ls, &mut linv);
     // t = Lₛ⁻¹ ν.
     let mut t = [Lanes::ZERO; 6];
     for i in 0..6 {
@@ -371,7 +334,131 @@ pub(super) fn update<const N: usize, const L: usize>(
         }
         t[i] = v * linv[i];
     }
-    // U = P_xz Lₛ⁻ᵀ (row by row, in place), x̂ = x⁻ + U t.
+    correct(b, &ls, &linv, &t);
+    let mut fin = downdate(b);
+    // Hygiene: normalise the quaternion; P is symmetric by construction.
+    let q = [b.x[U0], b.x[U0 + 1], b.x[U0 + 2], b.x[U0 + 3]];
+    b.x[U0..U0 + 4].copy_from_slice(&normalised(&q));
+    for (k, v) in b.x.iter().enumerate() {
+        fin[k & 1] += zero_unless_finite(*v);
+    }
+    st.finite = (fin[0] + fin[1]).finite();
+    st
+}
+
+/// 16 states (`h = H x`, `H` picking the sensor rows): `P_xz = P⁻ Hᵀ` into
+/// `b.pxz`, `S` without `R` (lower triangle) into `s` and `ν = z − H x⁻`
+/// into `nu`.
+#[inline(always)]
+fn innovation_linear<const N: usize, const L: usize>(
+    b: &mut Batch<N, L>,
+    z: &[Lanes<L>; 6],
+    s: &mut [[Lanes<L>; 6]; 6],
+    nu: &mut [Lanes<L>; 6],
+) {
+    let h0 = SPECIFIC_FORCE.start;
+    for r in 0..N {
+        for c in 0..6 {
+            b.pxz[r][c] = sym(&b.p, r, h0 + c);
+        }
+    }
+    for c in 0..6 {
+        for d in 0..=c {
+            s[c][d] = b.p[h0 + c][h0 + d];
+        }
+        nu[c] = z[c] - b.x[h0 + c];
+    }
+}
+
+/// 28 states (bilinear `h`, see [`update`]), with the factor `b.l` of `P⁻`
+/// computed: `P_xz = P⁻ Jᵀ` into `b.pxz`, `S` without `R` (lower triangle)
+/// into `s` and `ν = z − (h(x⁻) + p)` into `nu`.
+#[inline(always)]
+fn innovation_bilinear<const N: usize, const L: usize>(
+    b: &mut Batch<N, L>,
+    prm: &Params,
+    z: &[Lanes<L>; 6],
+    s: &mut [[Lanes<L>; 6]; 6],
+    nu: &mut [Lanes<L>; 6],
+) {
+    let g2 = prm.sigma.gamma * prm.sigma.gamma;
+    let mut jc = [(Lanes::ZERO, Lanes::ZERO); 6];
+    let mut pc = [Lanes::ZERO; 6];
+    for c in 0..6 {
+        let (ai, si, bi) = meas_rows(c);
+        let (a, sf, bias) = (b.x[ai], b.x[si], b.x[bi]);
+        jc[c] = (Lanes::splat(1.0) + sf, a);
+        pc[c] = b.p[si][ai];
+        nu[c] = z[c] - (sensor_output(a, sf, bias) + pc[c]);
+        for r in 0..N {
+            b.pxz[r][c] =
+                jc[c].0 * sym(&b.p, r, ai) + jc[c].1 * sym(&b.p, r, si) + sym(&b.p, r, bi);
+        }
+    }
+    // w_{i,c} (zero for i > a_c); every entry written once, no zeroing pass
+    // first.
+    let wv: [[Lanes<L>; 6]; NL] = std::array::from_fn(|i| {
+        std::array::from_fn(|c| {
+            let (ai, si, _) = meas_rows(c);
+            if i <= ai {
+                b.l[ai][i] * b.l[si][i] * g2
+            } else {
+                Lanes::ZERO
+            }
+        })
+    });
+    let w = prm.sigma.w;
+    let far = prm.sigma.wc0 + 2.0 * w * (N - NL) as f64;
+    for c in 0..6 {
+        let (ai, si, bi) = meas_rows(c);
+        for d in 0..=c {
+            let jpj = jc[c].0 * b.pxz[ai][d] + jc[c].1 * b.pxz[si][d] + b.pxz[bi][d];
+            let mut q = Lanes::ZERO;
+            for wi in &wv {
+                q += (wi[c] - pc[c]) * (wi[d] - pc[d]);
+            }
+            s[c][d] = jpj + pc[c] * pc[d] * far + q * (2.0 * w);
+        }
+    }
+}
+
+/// `S = Lₛ Lₛᵀ` (6 × 6, lower triangle of `s`): the factor into `ls`, the
+/// inverses of its diagonal into `linv`; per lane whether every pivot was
+/// positive and finite.
+#[inline(always)]
+fn factor6<const L: usize>(
+    s: &[[Lanes<L>; 6]; 6],
+    ls: &mut [[Lanes<L>; 6]; 6],
+    linv: &mut [Lanes<L>; 6],
+) -> [bool; L] {
+    let mut ok = [true; L];
+    for i in 0..6 {
+        for j in 0..=i {
+            let mut v = s[i][j];
+            for k in 0..j {
+                v -= ls[i][k] * ls[j][k];
+            }
+            if i == j {
+                and(&mut ok, v.positive_finite());
+                let d = v.sqrt();
+                ls[i][i] = d;
+                linv[i] = Lanes::splat(1.0) / d;
+            } else {
+                ls[i][j] = v * linv[j];
+            }
+        }
+    }
+    ok
+}
+
+/// `U = P_xz Lₛ⁻ᵀ` (row by row, in place in `b.pxz`) and `x̂ = x⁻ + U t`.
+#[inline(always)]
+fn correct<const N: usize, const L: usize>(
+    b: &mut Batch<N, L>,
+    ls: &[[Lanes<L>; 6]; 6],
+    linv: &[Lanes<L>; 6],
+    t: &[Lanes<L>; 6],
+) {
     for r in 0..N {
         let row = &mut b.pxz[r];
         for c in 0..6 {
@@ -387,8 +474,13 @@ pub(super) fn update<const N: usize, const L: usize>(
         }
         b.x[r] += dx;
     }
-    // P = P⁻ − U Uᵀ, and whether every new entry is finite (see
-    // `zero_unless_finite`; two partial sums, so no long chain of additions).
+}
+
+/// `P = P⁻ − U Uᵀ` (lower triangle), returning two partial sums of
+/// [`zero_unless_finite`] of the new entries (two, so no long chain of
+/// additions): finite exactly when every entry is.
+#[inline(always)]
+fn downdate<const N: usize, const L: usize>(b: &mut Batch<N, L>) -> [Lanes<L>; 2] {
     let mut fin = [Lanes::ZERO; 2];
     for i in 0..N {
         let ui = b.pxz[i];
@@ -403,14 +495,7 @@ pub(super) fn update<const N: usize, const L: usize>(
             fin[j & 1] += zero_unless_finite(pij);
         }
     }
-    // Hygiene: normalise the quaternion; P is symmetric by construction.
-    let q = [b.x[U0], b.x[U0 + 1], b.x[U0 + 2], b.x[U0 + 3]];
-    b.x[U0..U0 + 4].copy_from_slice(&normalised(&q));
-    for (k, v) in b.x.iter().enumerate() {
-        fin[k & 1] += zero_unless_finite(*v);
-    }
-    st.finite = (fin[0] + fin[1]).finite();
-    st
+    fin
 }
 
 /// `v · 0`: `0` for a finite `v`, NaN for `±∞` or NaN. A sum of these is
