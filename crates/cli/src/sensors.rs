@@ -28,85 +28,97 @@ pub(crate) fn allan_fragment(
         imu.display()
     );
     let mut sources = Vec::new();
-    for (triad, names, to_white, white_key, to_b, b_key, to_k, k_key) in [
-        (
-            "gyro",
-            ["wx", "wy", "wz"],
-            deg,
-            "noise_density_dps_rthz",
-            deg * 3600.0,
-            "bias_instability_deg_h",
-            deg * 3600.0 * 60.0,
-            "random_walk_deg_h_rth",
-        ),
-        (
-            "accel",
-            ["fx", "fy", "fz"],
-            1e6 / G0,
-            "noise_density_ug_rthz",
-            1e3 / G0,
-            "bias_instability_mg",
-            1e6 / G0 * 60.0,
-            "random_walk_ug_rth",
-        ),
-    ] {
-        let f: Vec<&sins_imu::allan::NoiseFigures> = names
+    let gyro = TriadKeys {
+        triad: "gyro",
+        names: ["wx", "wy", "wz"],
+        white: (deg, "noise_density_dps_rthz"),
+        bias: (deg * 3600.0, "bias_instability_deg_h"),
+        walk: (deg * 3600.0 * 60.0, "random_walk_deg_h_rth"),
+    };
+    let accel = TriadKeys {
+        triad: "accel",
+        names: ["fx", "fy", "fz"],
+        white: (1e6 / G0, "noise_density_ug_rthz"),
+        bias: (1e3 / G0, "bias_instability_mg"),
+        walk: (1e6 / G0 * 60.0, "random_walk_ug_rth"),
+    };
+    for keys in [gyro, accel] {
+        let f: Vec<&sins_imu::allan::NoiseFigures> = keys
+            .names
             .iter()
             .filter_map(|n| figures.iter().find(|(c, _)| c == n).map(|(_, f)| f))
             .collect();
-        if f.len() != 3 {
-            continue;
+        if let Ok(f) = <[_; 3]>::try_from(f) {
+            triad_fragment(&mut s, &mut sources, imu, &keys, f);
         }
-        let _ = writeln!(s, "\n[{triad}]");
-        let arr = |v: Vec<Option<f64>>, k: f64| -> Option<String> {
-            let v: Option<Vec<f64>> = v.into_iter().collect();
-            v.map(|v| {
-                format!(
-                    "[{}]",
-                    v.iter()
-                        .map(|x| format!("{:.6e}", x * k))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            })
-        };
-        let mut put = |key: &str, value: Option<String>, what: &str| {
-            if let Some(v) = value {
-                let _ = writeln!(s, "{key} = {v}");
-                sources.push(format!(
-                    "\"{triad}.{key}\" = \"sins allan of {}: {what}\"",
-                    imu.display()
-                ));
-            }
-        };
-        put(
-            white_key,
-            arr(f.iter().map(|x| x.white).collect(), to_white),
-            "ADEV at τ = 1 s",
-        );
-        put(
-            b_key,
-            arr(f.iter().map(|x| Some(x.bias_instability)).collect(), to_b),
-            "minimum ADEV / 0.664",
-        );
-        let mut taus: Vec<f64> = f.iter().map(|x| x.bias_instability_tau).collect();
-        taus.sort_by(f64::total_cmp);
-        put(
-            "bias_instability_tau_s",
-            Some(format!("{:.6e}", taus[1])),
-            "τ of the minimum, median over the axes",
-        );
-        put(
-            k_key,
-            arr(f.iter().map(|x| x.random_walk).collect(), to_k),
-            "+½-slope line at τ = 3 s",
-        );
     }
     let _ = writeln!(s, "\n[sources]");
     for l in sources {
         let _ = writeln!(s, "{l}");
     }
     s
+}
+
+/// A triad's sensor-file keys and the factors from SI to their units.
+struct TriadKeys {
+    triad: &'static str,
+    /// The `sins allan` columns of its axes.
+    names: [&'static str; 3],
+    white: (f64, &'static str),
+    bias: (f64, &'static str),
+    walk: (f64, &'static str),
+}
+
+/// One triad's section of [`allan_fragment`] into `s`, and its `[sources]`
+/// lines into `sources`.
+fn triad_fragment(
+    s: &mut String,
+    sources: &mut Vec<String>,
+    imu: &std::path::Path,
+    keys: &TriadKeys,
+    f: [&sins_imu::allan::NoiseFigures; 3],
+) {
+    use std::fmt::Write as _;
+    let triad = keys.triad;
+    let _ = writeln!(s, "\n[{triad}]");
+    let mut put = |key: &str, value: Option<String>, what: &str| {
+        if let Some(v) = value {
+            let _ = writeln!(s, "{key} = {v}");
+            sources.push(format!(
+                "\"{triad}.{key}\" = \"sins allan of {}: {what}\"",
+                imu.display()
+            ));
+        }
+    };
+    put(
+        keys.white.1,
+        axes(f.map(|x| x.white), keys.white.0),
+        "ADEV at τ = 1 s",
+    );
+    put(
+        keys.bias.1,
+        axes(f.map(|x| Some(x.bias_instability)), keys.bias.0),
+        "minimum ADEV / 0.664",
+    );
+    let mut taus = f.map(|x| x.bias_instability_tau);
+    taus.sort_by(f64::total_cmp);
+    put(
+        "bias_instability_tau_s",
+        Some(format!("{:.6e}", taus[1])),
+        "τ of the minimum, median over the axes",
+    );
+    put(
+        keys.walk.1,
+        axes(f.map(|x| x.random_walk), keys.walk.0),
+        "+½-slope line at τ = 3 s",
+    );
+}
+
+/// `[a, b, c]` of the three axes' figures times `k`, where all three have
+/// one.
+fn axes(v: [Option<f64>; 3], k: f64) -> Option<String> {
+    let [a, b, c] = v;
+    Some(format!("[{:.6e}, {:.6e}, {:.6e}]", a? * k, b? * k, c? * k))
 }
 
 pub(crate) fn allan_cmd(imu: &std::path::Path, out: &std::path::Path) -> Result<(), ExitCode> {

@@ -169,23 +169,19 @@ pub fn sweep_collect(path: &Path, out: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// `sweep.png`/`.svg`: the final RMS position of every point against the
-/// first numeric swept key, a line per combination of the others (against
-/// the point's number when no key is numeric).
-fn figure(
+/// A swept value as a number, where it is one.
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// The points' `(x, final RMS position)` grouped by the values of the keys
+/// other than the `axis` key (labelled `k = v, …`), in the points' order;
+/// without an axis, one group against the point's number.
+fn point_groups(
     sw: &Sweep,
     merged: &[Result<sins_experiment::Merged, RunError>],
-    stem: &Path,
-) -> Result<(), String> {
-    use sins_plot::{COLORS, Chart, Series};
-    let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
-    let axis = sw.keys().iter().position(|k| {
-        sw.points().iter().all(|p| {
-            p.values
-                .iter()
-                .any(|(pk, v)| pk == k && number(v).is_some())
-        })
-    });
+    axis: Option<usize>,
+) -> Vec<(String, Vec<(f64, f64)>)> {
     let mut groups: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for (i, (p, m)) in sw.points().iter().zip(merged).enumerate() {
         let y = m
@@ -217,6 +213,26 @@ fn figure(
             None => groups.push((label, vec![(x, y)])),
         }
     }
+    groups
+}
+
+/// `sweep.png`/`.svg`: the final RMS position of every point against the
+/// first numeric swept key, a line per combination of the others (against
+/// the point's number when no key is numeric).
+fn figure(
+    sw: &Sweep,
+    merged: &[Result<sins_experiment::Merged, RunError>],
+    stem: &Path,
+) -> Result<(), String> {
+    use sins_plot::{COLORS, Chart, Series};
+    let axis = sw.keys().iter().position(|k| {
+        sw.points().iter().all(|p| {
+            p.values
+                .iter()
+                .any(|(pk, v)| pk == k && number(v).is_some())
+        })
+    });
+    let groups = point_groups(sw, merged, axis);
     let positive = |f: &dyn Fn(&(f64, f64)) -> f64| {
         groups
             .iter()

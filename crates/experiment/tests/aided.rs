@@ -885,6 +885,29 @@ fn a_log_that_starts_moving_is_aligned_in_motion() {
         e.contains("cannot be seen standing") && e.contains("in-motion alignment"),
         "{e}"
     );
+    // The velocity declared 0.2 s late, so the window ends 0.2 s before the
+    // start epoch (1.25 s), and the IMU log cut at 1.15 s: the window is
+    // inside it but the start is not, and the error says why the start came
+    // where it did.
+    let imu = std::fs::read_to_string(dir.0.join("imu.csv")).unwrap();
+    let short: Vec<&str> = imu
+        .lines()
+        .enumerate()
+        .take_while(|(k, l)| *k == 0 || l.split(',').next().unwrap().parse::<f64>().unwrap() < 1.15)
+        .map(|(_, l)| l)
+        .collect();
+    assert!(short.len() > 100 && short.len() < 120, "{}", short.len());
+    std::fs::write(dir.0.join("imu_short.csv"), short.join("\n") + "\n").unwrap();
+    let late = aided_text_from(&moving(), "ekf", "")
+        .replace("imu = \"imu.csv\"", "imu = \"imu_short.csv\"")
+        .replace("[gnss]\n", "[gnss]\nvelocity_latency_s = 0.2\n");
+    assert!(late.contains("imu_short.csv") && late.contains("velocity_latency_s = 0.2"));
+    let e = run(&dir.0, &late).unwrap_err();
+    assert!(
+        e.contains("before the filter could start")
+            && e.contains("aligned in motion: the first visible GNSS epoch faster than"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -319,20 +319,8 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
         };
         let (zhat, sz, pxz) = match linear {
             Some(h) => {
-                let zhat = model.predict(&self.x);
-                let a = h * self.s; // M × D
-                // Aᵀ of the compound [H S⁻ | S_R]: (D + M) × M.
-                let cols = D + M;
-                let bt = &mut self.zbuf[..M * cols];
-                for j in 0..M {
-                    for k in 0..D {
-                        bt[j * cols + k] = a[(j, k)];
-                    }
-                    for k in 0..M {
-                        bt[j * cols + D + k] = sr[(j, k)];
-                    }
-                }
-                (zhat, tria::<M>(bt, cols), self.s * a.transpose())
+                let (sz, pxz) = self.linear_factor(&h, &sr);
+                (model.predict(&self.x), sz, pxz)
             }
             None => self.sigma_factor(model, &sr, step)?,
         };
@@ -381,6 +369,29 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
         self.diag.updates += 1;
         self.diag.linear_updates += u64::from(linear.is_some());
         Ok(Update::Applied(innovation))
+    }
+
+    /// For a linear measurement `z = H x`: the innovation covariance's
+    /// factor `S_z`, the triangularisation of the compound `[H S⁻ | S_R]`,
+    /// and the cross covariance `P_xz = S⁻ (H S⁻)ᵀ`.
+    fn linear_factor<const M: usize>(
+        &mut self,
+        h: &SMatrix<f64, M, D>,
+        sr: &SMatrix<f64, M, M>,
+    ) -> (SMatrix<f64, M, M>, SMatrix<f64, D, M>) {
+        let a = h * self.s; // M × D
+        // Aᵀ of the compound [H S⁻ | S_R]: (D + M) × M.
+        let cols = D + M;
+        let bt = &mut self.zbuf[..M * cols];
+        for j in 0..M {
+            for k in 0..D {
+                bt[j * cols + k] = a[(j, k)];
+            }
+            for k in 0..M {
+                bt[j * cols + D + k] = sr[(j, k)];
+            }
+        }
+        (tria::<M>(bt, cols), self.s * a.transpose())
     }
 
     #[allow(clippy::type_complexity)]

@@ -9,8 +9,11 @@ use std::time::{Duration, Instant};
 
 use super::{Expect, Product, Record, Trial, Verdict};
 
+/// A directory's entries by name, with a file's bytes.
+type Snapshot = BTreeMap<String, Option<Vec<u8>>>;
+
 /// A directory's entries and their bytes (subdirectories by name only).
-fn snapshot(dir: &Path) -> BTreeMap<String, Option<Vec<u8>>> {
+fn snapshot(dir: &Path) -> Snapshot {
     let mut m = BTreeMap::new();
     if let Ok(rd) = std::fs::read_dir(dir) {
         for e in rd.flatten() {
@@ -215,47 +218,11 @@ impl Lab {
         } else if !matches!(code, Some(0 | 1 | 2 | 3 | 130 | 143) | None) {
             Verdict::WrongExit
         } else {
-            match (&t.out, before) {
-                (Some(out), Some(_)) if code == Some(0) => {
-                    let left = leftovers(out);
-                    match complete(out, t.product) {
-                        Err(why) if why.contains("non-finite") || why.contains("fewer") => {
-                            detail = why;
-                            Verdict::WrongExit
-                        }
-                        Err(why) => {
-                            detail = why;
-                            Verdict::Partial
-                        }
-                        Ok(()) if !left.is_empty() => {
-                            detail = format!("leftovers {left:?}");
-                            Verdict::Partial
-                        }
-                        Ok(()) => Verdict::Clean,
-                    }
-                }
-                (Some(out), Some(before)) => {
-                    let mut after = snapshot(out);
-                    if killed {
-                        // A killed process may leave its private staging
-                        // directory: the next command removes it (checked
-                        // by the fault family); the visible files must not
-                        // have changed.
-                        after.retain(|k, _| !k.starts_with('.'));
-                    }
-                    if after == before {
-                        Verdict::Clean
-                    } else {
-                        detail = format!(
-                            "the output changed after a failure: {:?} → {:?}",
-                            before.keys().collect::<Vec<_>>(),
-                            after.keys().collect::<Vec<_>>()
-                        );
-                        Verdict::Partial
-                    }
-                }
-                _ => Verdict::Clean,
+            let (v, why) = outputs_verdict(t, code, before, killed);
+            if let Some(why) = why {
+                detail = why;
             }
+            v
         };
         self.records.push(Record {
             family: t.family,
@@ -265,5 +232,53 @@ impl Lab {
             detail,
         });
         verdict
+    }
+}
+
+/// The verdict on what a command that exited as it may (`code`) left in
+/// its output directory, against the `before` snapshot, with the detail
+/// that explains a verdict other than clean: a success must leave a
+/// complete result and no leftovers, a failure the directory as it was
+/// (a killed process may leave its private staging directory).
+fn outputs_verdict(
+    t: &Trial,
+    code: Option<i32>,
+    before: Option<Snapshot>,
+    killed: bool,
+) -> (Verdict, Option<String>) {
+    match (&t.out, before) {
+        (Some(out), Some(_)) if code == Some(0) => {
+            let left = leftovers(out);
+            match complete(out, t.product) {
+                Err(why) if why.contains("non-finite") || why.contains("fewer") => {
+                    (Verdict::WrongExit, Some(why))
+                }
+                Err(why) => (Verdict::Partial, Some(why)),
+                Ok(()) if !left.is_empty() => {
+                    (Verdict::Partial, Some(format!("leftovers {left:?}")))
+                }
+                Ok(()) => (Verdict::Clean, None),
+            }
+        }
+        (Some(out), Some(before)) => {
+            let mut after = snapshot(out);
+            if killed {
+                // The next command removes the staging directory (checked
+                // by the fault family); the visible files must not have
+                // changed.
+                after.retain(|k, _| !k.starts_with('.'));
+            }
+            if after == before {
+                (Verdict::Clean, None)
+            } else {
+                let why = format!(
+                    "the output changed after a failure: {:?} → {:?}",
+                    before.keys().collect::<Vec<_>>(),
+                    after.keys().collect::<Vec<_>>()
+                );
+                (Verdict::Partial, Some(why))
+            }
+        }
+        _ => (Verdict::Clean, None),
     }
 }

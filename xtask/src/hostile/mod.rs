@@ -24,7 +24,7 @@
 //! links.
 
 use std::collections::BTreeMap;
-use std::ffi::OsString;
+use std::ffi::{OsStr, OsString};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -230,9 +230,10 @@ fn baselines(
         .as_bytes(),
     );
     let drive = configs.join("real/drive_0708.toml");
-    let must = |args: &[OsString]| -> Result<()> {
+    let must = |parts: &[&dyn AsRef<OsStr>]| -> Result<()> {
+        let args: Vec<&OsStr> = parts.iter().map(|a| a.as_ref()).collect();
         let s = Command::new(&bin)
-            .args(args)
+            .args(&args)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .status()?;
@@ -242,51 +243,16 @@ fn baselines(
         Ok(())
     };
     let base_run = o("base-run");
-    must(
-        &[
-            os(&["run"]),
-            vec![p(&paper), "--quiet".into(), "--out".into(), p(&base_run)],
-        ]
-        .concat(),
-    )?;
+    must(&[&"run", &paper, &"--quiet", &"--out", &base_run])?;
     let paper_logs = o("paper-logs");
-    must(
-        &[
-            os(&["simulate"]),
-            vec![p(&paper), "--out".into(), p(&paper_logs)],
-        ]
-        .concat(),
-    )?;
+    must(&[&"simulate", &paper, &"--out", &paper_logs])?;
     let earth_logs = o("earth-logs");
-    must(
-        &[
-            os(&["simulate"]),
-            vec![p(&earth), "--out".into(), p(&earth_logs)],
-        ]
-        .concat(),
-    )?;
+    must(&[&"simulate", &earth, &"--out", &earth_logs])?;
     let base_nav = o("base-nav");
-    must(
-        &[
-            os(&["navigate"]),
-            vec![
-                p(&paper),
-                "--imu".into(),
-                p(&paper_logs.join("imu.csv")),
-                "--out".into(),
-                p(&base_nav),
-            ],
-        ]
-        .concat(),
-    )?;
+    let imu = paper_logs.join("imu.csv");
+    must(&[&"navigate", &paper, &"--imu", &imu, &"--out", &base_nav])?;
     let base_aided = o("base-aided");
-    must(
-        &[
-            os(&["navigate"]),
-            vec![p(&drive), "--out".into(), p(&base_aided)],
-        ]
-        .concat(),
-    )?;
+    must(&[&"navigate", &drive, &"--out", &base_aided])?;
     lab.previous.insert("run", base_run.clone());
     lab.previous.insert("nav", base_nav.clone());
     lab.previous.insert("aided", base_aided.clone());

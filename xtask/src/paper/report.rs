@@ -85,24 +85,46 @@ pub fn report(
 ) -> Result<String> {
     let fig1 = runs.get("fig1");
     let threads = fig1.mc.threads;
-    let sc = &fig1.sc;
-    let ng = sc.sensor().gyro().noise_density().x;
-    let na = sc.sensor().accel().noise_density().x;
-    let t = sc.steps() as f64 * sc.dt();
-    let f = (20.0f64 * 20.0 + 9.80665 * 9.80665).sqrt();
-    let tilt = 2f64.sqrt() * f * ng * t.powf(2.5) / 20f64.sqrt();
-    let vrw = 3f64.sqrt() * na * t.powf(1.5) / 3f64.sqrt();
-    let speedups: Vec<f64> = runs
-        .table
-        .iter()
-        .map(|r| {
-            // The paper's time is for 50 realisations; ours for this run's.
-            let a = r.get("analytic");
-            m.paper.table[r.index][2] / (a.mc.filter_wall_s * 50.0 / a.mc.runs as f64)
-        })
-        .collect();
     let num = |k: &str| results[k].as_f64().unwrap_or(f64::NAN);
     let mut v: BTreeMap<&str, String> = BTreeMap::new();
+    insert_run(&mut v, m, quick, threads, total);
+    v.insert("side_by_side_rows", side_by_side(m, runs, results, threads));
+    v.insert("finals_rows", finals(runs));
+    insert_error_growth(&mut v, fig1);
+    v.insert("fig1_rms", f3(fig1.final_rms()));
+    v.insert("mismatch_ratio", format!("{:.2}", num("mismatch_ratio")));
+    v.insert("paper_mismatch_ratio", m.paper.mismatch_ratio.to_string());
+    insert_sensor_effect(&mut v, m, runs, fig1);
+    v.insert("fig2_rms", f3(runs.get("fig2").final_rms()));
+    v.insert("mismatch_rms", f3(runs.get("mismatch").final_rms()));
+    v.insert("fig2cal_rms", f3(runs.get("fig2-calibrated").final_rms()));
+    v.insert("slowdown", format!("{:.2}", num("slowdown_28_vs_16")));
+    v.insert("paper_slowdown", m.paper.slowdown_28_vs_16.to_string());
+    insert_speed(&mut v, m, runs, results);
+    v.insert("consistency", consistency(m, runs));
+    v.insert("choices_rows", choices(runs));
+    insert_rate_table(&mut v, m, runs, fig1);
+    insert_paper_fit(&mut v, m, runs);
+    v.insert("sensitivity_rows", sensitivity(m, runs));
+    v.insert(
+        "log",
+        runs.log
+            .iter()
+            .map(|l| format!("{l}\n"))
+            .collect::<String>(),
+    );
+    fill(TEMPLATE, &v)
+}
+
+/// The slots that say how the report was made: the command, whether it is
+/// the quick run, the machine, the threads and the total time.
+fn insert_run(
+    v: &mut BTreeMap<&str, String>,
+    m: &Manifest,
+    quick: bool,
+    threads: usize,
+    total: f64,
+) {
     v.insert("generated", GENERATED.into());
     v.insert(
         "quick_note",
@@ -128,18 +150,29 @@ pub fn report(
     v.insert("threads", threads.to_string());
     v.insert("machine", machine());
     v.insert("total_wall_s", format!("{total:.1}"));
-    v.insert("side_by_side_rows", side_by_side(m, runs, results, threads));
-    v.insert("finals_rows", finals(runs));
+}
+
+/// The closed-form error growth of Fig. 1's run: the tilt from the gyro's
+/// white noise under the manoeuvre's specific force, and the velocity
+/// random walk.
+fn insert_error_growth(v: &mut BTreeMap<&str, String>, fig1: &Exp) {
+    let sc = &fig1.sc;
+    let ng = sc.sensor().gyro().noise_density().x;
+    let na = sc.sensor().accel().noise_density().x;
+    let t = sc.steps() as f64 * sc.dt();
+    let f = (20.0f64 * 20.0 + 9.80665 * 9.80665).sqrt();
+    let tilt = 2f64.sqrt() * f * ng * t.powf(2.5) / 20f64.sqrt();
+    let vrw = 3f64.sqrt() * na * t.powf(1.5) / 3f64.sqrt();
     v.insert("gyro_density", format!("{ng:.3e}"));
     v.insert("specific_force", format!("{f:.2}"));
     v.insert("tilt_error", format!("{tilt:.1}"));
     v.insert("t_end", format!("{t}"));
     v.insert("vrw_error", format!("{vrw:.2}"));
-    v.insert("fig1_rms", f3(fig1.final_rms()));
-    v.insert("mismatch_ratio", format!("{:.2}", num("mismatch_ratio")));
-    v.insert("paper_mismatch_ratio", m.paper.mismatch_ratio.to_string());
-    // The sensor errors' own contribution, ours and the paper's (its Fig. 1
-    // level: the table's 10 ms row).
+}
+
+/// The sensor errors' own contribution, ours and the paper's (its Fig. 1
+/// level: the table's 10 ms row).
+fn insert_sensor_effect(v: &mut BTreeMap<&str, String>, m: &Manifest, runs: &Runs, fig1: &Exp) {
     let ours = {
         let (mm, f1) = (runs.get("mismatch").final_rms(), fig1.final_rms());
         (mm * mm - f1 * f1).max(0.0).sqrt()
@@ -151,11 +184,20 @@ pub fn report(
     v.insert("paper_sensor_effect", format!("{theirs:.1}"));
     v.insert("paper_fig1_rms", format!("{paper_fig1}"));
     v.insert("effect_ratio", format!("{:.0}", ours / theirs));
-    v.insert("fig2_rms", f3(runs.get("fig2").final_rms()));
-    v.insert("mismatch_rms", f3(runs.get("mismatch").final_rms()));
-    v.insert("fig2cal_rms", f3(runs.get("fig2-calibrated").final_rms()));
-    v.insert("slowdown", format!("{:.2}", num("slowdown_28_vs_16")));
-    v.insert("paper_slowdown", m.paper.slowdown_28_vs_16.to_string());
+}
+
+/// The filter code used and the speed-up over the paper's times, smallest
+/// and largest over the table's rows.
+fn insert_speed(v: &mut BTreeMap<&str, String>, m: &Manifest, runs: &Runs, results: &Value) {
+    let speedups: Vec<f64> = runs
+        .table
+        .iter()
+        .map(|r| {
+            // The paper's time is for 50 realisations; ours for this run's.
+            let a = r.get("analytic");
+            m.paper.table[r.index][2] / (a.mc.filter_wall_s * 50.0 / a.mc.runs as f64)
+        })
+        .collect();
     v.insert(
         "implementation",
         results["implementation"].as_str().unwrap_or("?").to_owned(),
@@ -171,19 +213,6 @@ pub fn report(
         "speedup_max",
         format!("{:.0}", speedups.iter().copied().fold(0.0, f64::max)),
     );
-    v.insert("consistency", consistency(m, runs));
-    v.insert("choices_rows", choices(runs));
-    insert_rate_table(&mut v, m, runs, fig1);
-    insert_paper_fit(&mut v, m, runs);
-    v.insert("sensitivity_rows", sensitivity(m, runs));
-    v.insert(
-        "log",
-        runs.log
-            .iter()
-            .map(|l| format!("{l}\n"))
-            .collect::<String>(),
-    );
-    fill(TEMPLATE, &v)
 }
 
 /// The slots of "The data-rate table, every way".

@@ -145,30 +145,7 @@ pub fn align_records(
     kind: ImuKind,
     req: &AlignRequest<'_>,
 ) -> Result<Alignment, String> {
-    let (from, to) = (
-        req.from.unwrap_or(f64::NEG_INFINITY),
-        req.to.unwrap_or(f64::INFINITY),
-    );
-    if from >= to {
-        return Err(format!("--from {from} s is not before --to {to} s"));
-    }
-    let samples = window_samples(records, kind, req, (from, to));
-    let t_first = records.iter().map(|r| r.t).find(|t| *t >= from);
-    let t_last = records.iter().rev().map(|r| r.t).find(|t| *t <= to);
-    let (Some(t0), Some(t1)) = (t_first, t_last) else {
-        return Err(format!(
-            "no sample inside the window {from} … {to} s (the log spans {} … {} s)",
-            records.first().map_or(f64::NAN, |r| r.t),
-            records.last().map_or(f64::NAN, |r| r.t)
-        ));
-    };
-    let t: f64 = samples.iter().map(|s| s.0).sum();
-    if samples.len() < 2 || t < 1.0 {
-        return Err(format!(
-            "the window {t0} … {t1} s holds {} samples over {t:.3} s: at least 1 s is needed",
-            samples.len()
-        ));
-    }
+    let (samples, [t0, t1], t) = static_window(records, kind, req)?;
     let Moments {
         f_mean,
         w_mean,
@@ -187,19 +164,7 @@ pub fn align_records(
     let yaw_sigma = gyrocompass_sigma(rate_sigma, level_sigma, req.lat);
     let accel_spread = sf.norm();
     let warnings = static_warnings(accel_spread, &f_mean, g);
-    let refused = (yaw_sigma > req.max_yaw_sigma).then(|| {
-        format!(
-            "gyrocompassing needs the gyro to see the Earth's horizontal rate ({:.4} °/s here); \
-             with a horizontal gyro bias of {:.4} °/s (1σ, {}) and the noise over {t:.1} s its \
-             heading σ would be {:.1}° (limit {:.1}°): align the heading in motion from the GNSS \
-             course instead (sins navigate with aided.start = \"align\")",
-            (sins_earth::wgs84::OMEGA_IE * req.lat.cos()).to_degrees(),
-            bg.to_degrees(),
-            req.sensor_name,
-            yaw_sigma.to_degrees().min(180.0),
-            req.max_yaw_sigma.to_degrees()
-        )
-    });
+    let refused = (yaw_sigma > req.max_yaw_sigma).then(|| refusal(req, bg, t, yaw_sigma));
     let mg = 9.806_65e-3;
     Ok(Alignment {
         method: if refused.is_some() {
@@ -232,6 +197,58 @@ pub fn align_records(
         max_yaw_sigma_deg: req.max_yaw_sigma.to_degrees(),
         warnings,
     })
+}
+
+/// The samples inside the request's `--from`/`--to` window, the first and
+/// last stamps inside it and the samples' total time (s): at least two
+/// samples and 1 s, or an error saying what the window holds.
+fn static_window(
+    records: &[ImuRecord],
+    kind: ImuKind,
+    req: &AlignRequest<'_>,
+) -> Result<(Vec<Sample>, [f64; 2], f64), String> {
+    let (from, to) = (
+        req.from.unwrap_or(f64::NEG_INFINITY),
+        req.to.unwrap_or(f64::INFINITY),
+    );
+    if from >= to {
+        return Err(format!("--from {from} s is not before --to {to} s"));
+    }
+    let samples = window_samples(records, kind, req, (from, to));
+    let t_first = records.iter().map(|r| r.t).find(|t| *t >= from);
+    let t_last = records.iter().rev().map(|r| r.t).find(|t| *t <= to);
+    let (Some(t0), Some(t1)) = (t_first, t_last) else {
+        return Err(format!(
+            "no sample inside the window {from} … {to} s (the log spans {} … {} s)",
+            records.first().map_or(f64::NAN, |r| r.t),
+            records.last().map_or(f64::NAN, |r| r.t)
+        ));
+    };
+    let t: f64 = samples.iter().map(|s| s.0).sum();
+    if samples.len() < 2 || t < 1.0 {
+        return Err(format!(
+            "the window {t0} … {t1} s holds {} samples over {t:.3} s: at least 1 s is needed",
+            samples.len()
+        ));
+    }
+    Ok((samples, [t0, t1], t))
+}
+
+/// Why the heading is refused: the gyrocompass σ `yaw_sigma` (rad) from a
+/// horizontal gyro bias `bg` (rad/s, 1σ) and the noise over `t` seconds is
+/// over the request's limit.
+fn refusal(req: &AlignRequest<'_>, bg: f64, t: f64, yaw_sigma: f64) -> String {
+    format!(
+        "gyrocompassing needs the gyro to see the Earth's horizontal rate ({:.4} °/s here); \
+         with a horizontal gyro bias of {:.4} °/s (1σ, {}) and the noise over {t:.1} s its \
+         heading σ would be {:.1}° (limit {:.1}°): align the heading in motion from the GNSS \
+         course instead (sins navigate with aided.start = \"align\")",
+        (sins_earth::wgs84::OMEGA_IE * req.lat.cos()).to_degrees(),
+        bg.to_degrees(),
+        req.sensor_name,
+        yaw_sigma.to_degrees().min(180.0),
+        req.max_yaw_sigma.to_degrees()
+    )
 }
 
 /// The window's means, spreads and white-noise densities.

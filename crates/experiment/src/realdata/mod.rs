@@ -189,6 +189,34 @@ impl Free {
     }
 }
 
+/// The truth log and its first row, which must lie inside the IMU log
+/// (whose first sample is at `t_first_imu`, with its time offset; `dt` its
+/// interval).
+fn open_truth(
+    truth_path: &Path,
+    t_first_imu: f64,
+    dt: f64,
+) -> Result<(Rows<std::io::BufReader<std::fs::File>>, TruthRecord), LogRunError> {
+    let mut truth = Rows {
+        reader: TruthReader::open(truth_path)?,
+        next: None,
+    };
+    let Some(first) = truth.take()? else {
+        return Err(LogRunError::Input(format!(
+            "{}: no truth rows",
+            truth_path.display()
+        )));
+    };
+    if first.t < t_first_imu - dt {
+        return Err(LogRunError::Input(format!(
+            "the truth starts at t = {} s, before the IMU log ({} s with its time offset): \
+             the first truth row must lie inside the IMU log (same time base, see imu.time_offset_s)",
+            first.t, t_first_imu
+        )));
+    }
+    Ok((truth, first))
+}
+
 /// Free-inertial navigation over `imu` started from the first row of
 /// `truth` (see the module docs). The Earth settings give the
 /// mechanization's vertical channel, the IMU's mount rotation and time
@@ -206,26 +234,8 @@ pub fn navigate(
     }
     let check = imu::check(&head, kind, imu_path)?;
     let dt = check.dt;
-    let mut warnings = Vec::new();
-    let mut truth = Rows {
-        reader: TruthReader::open(truth_path)?,
-        next: None,
-    };
-    let Some(first) = truth.take()? else {
-        return Err(LogRunError::Input(format!(
-            "{}: no truth rows",
-            truth_path.display()
-        )));
-    };
     let off = earth.time_offset_s;
-    let t_first_imu = head[0].t + off;
-    if first.t < t_first_imu - dt {
-        return Err(LogRunError::Input(format!(
-            "the truth starts at t = {} s, before the IMU log ({} s with its time offset): \
-             the first truth row must lie inside the IMU log (same time base, see imu.time_offset_s)",
-            first.t, t_first_imu
-        )));
-    }
+    let (mut truth, first) = open_truth(truth_path, head[0].t + off, dt)?;
     let mut out = Output {
         nav: CsvText::new(&COLUMNS),
         errors: CsvText::new(&ERROR_COLUMNS),
@@ -270,6 +280,7 @@ pub fn navigate(
     while truth.take()?.is_some() {
         left += 1;
     }
+    let mut warnings = Vec::new();
     if left > 0 {
         warnings.push(format!(
             "{left} truth row(s) after the end of the IMU log were not navigated"

@@ -244,6 +244,47 @@ pub(super) struct EpochResult {
     pub(super) truth: Option<(Geodetic, Matrix2<f64>)>,
 }
 
+/// One outage's withheld epochs with a truth: the last one's time,
+/// horizontal and vertical error, and over all of them the largest
+/// horizontal error, the sum of its squares, the count and how many lie
+/// inside the 3σ ellipse of the filter's and the truth's covariance.
+struct OutageStats {
+    last: Option<(f64, f64, f64)>,
+    max_h: f64,
+    sum_sq: f64,
+    n: usize,
+    inside: usize,
+}
+
+/// [`OutageStats`] of outage `k`.
+fn outage_stats(results: &[EpochResult], k: usize) -> OutageStats {
+    let mut o = OutageStats {
+        last: None,
+        max_h: 0.0,
+        sum_sq: 0.0,
+        n: 0,
+        inside: 0,
+    };
+    for r in results.iter().filter(|r| r.outage == Some(k)) {
+        let Some((tp, tc)) = &r.truth else { continue };
+        let d = tp.ned_to(&r.ant);
+        let h = d.x.hypot(d.y);
+        let e2 = Vector2::new(d.x, d.y);
+        let s = r.p_h + tc;
+        let md = s
+            .try_inverse()
+            .map_or(f64::INFINITY, |si| e2.dot(&(si * e2)));
+        o.max_h = o.max_h.max(h);
+        o.sum_sq += h * h;
+        o.n += 1;
+        if md <= 9.0 {
+            o.inside += 1;
+        }
+        o.last = Some((r.t, h, d.z.abs()));
+    }
+    o
+}
+
 /// The scores of §8 over the withheld truth epochs, and `outages.csv`.
 pub(super) fn score(
     results: &[EpochResult],
@@ -258,26 +299,9 @@ pub(super) fn score(
     let mut unscored = 0;
     let any_truth = results.iter().any(|r| r.truth.is_some());
     for (k, (a, b)) in windows.iter().enumerate() {
-        let mut last: Option<(f64, f64, f64)> = None;
-        let (mut mh, mut ss, mut m, mut ins) = (0.0_f64, 0.0, 0usize, 0usize);
-        for r in results.iter().filter(|r| r.outage == Some(k)) {
-            let Some((tp, tc)) = &r.truth else { continue };
-            let d = tp.ned_to(&r.ant);
-            let h = d.x.hypot(d.y);
-            let e2 = Vector2::new(d.x, d.y);
-            let s = r.p_h + tc;
-            let md = s
-                .try_inverse()
-                .map_or(f64::INFINITY, |si| e2.dot(&(si * e2)));
-            mh = mh.max(h);
-            ss += h * h;
-            m += 1;
-            if md <= 9.0 {
-                ins += 1;
-            }
-            last = Some((r.t, h, d.z.abs()));
-        }
-        match last {
+        let o = outage_stats(results, k);
+        let (mh, ss, m, ins) = (o.max_h, o.sum_sq, o.n, o.inside);
+        match o.last {
             Some((t, h, v)) => {
                 csv.row(&[
                     k as f64,

@@ -152,11 +152,21 @@ fn imu_to_start(
         _ => (imu_first.max(0.0), None),
     };
     let pre = sampler::read_to_start(sampler, from, window, t_start)?;
+    // Why the start came where it did, when it is not the first epoch's.
+    let why = match method {
+        Method::Motion { .. } => format!(
+            " (aligned in motion: the first visible GNSS epoch faster than \
+             aided.yaw_speed_mps = {} m/s with another 1–2 s before it)",
+            earth.start_mode.yaw_speed_mps
+        ),
+        Method::Align { static_s, .. } => format!(" (after {static_s:.1} s standing)"),
+        Method::Truth(_) => String::new(),
+    };
     match pre.carry {
         Some(carry) => Ok((pre, carry)),
         None => Err(input(format!(
-            "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s GPS: \
-             if it does not overlap the GNSS log ({:.3} … {:.3} s GPS) in time, check \
+            "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s \
+             GPS{why}: if it does not overlap the GNSS log ({:.3} … {:.3} s GPS) in time, check \
              imu.time_offset_s, log.imu_start_gps_s, log.gps_week",
             inputs::imu_name(earth),
             clock.gps(sampler.prev_t.unwrap_or(imu_first)),
