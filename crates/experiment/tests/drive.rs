@@ -212,3 +212,39 @@ fn the_drive_cut_to_start_moving_is_aligned_in_motion() {
     assert!(x.end_h_median_m < 3.0, "{}", x.end_h_median_m);
     assert!(x.inside_3sigma > 0.9, "{}", x.inside_3sigma);
 }
+
+#[test]
+fn a_long_outage_keeps_its_nhc() {
+    // One 60 s outage over the stop at 265 s, the hard braking at 310 s and
+    // the turn after it. Inside it the filter's pitch drifts (6.5° at 300 s,
+    // against its σ of 0.8°) and the NHC innovations pass the χ² gate;
+    // refused from then on, the constraint let the outage end 407 m off
+    // (146 NHC updates rejected). After 1 s of rejections the next one is
+    // applied without the gate, as for the fixes: 127 m at the end, 228 m
+    // at worst inside. Still far from a 15 s outage's metres; the pitch
+    // runs off before the first rejection.
+    let text = std::fs::read_to_string(config()).unwrap().replace(
+        "start_s = 40.0\nlength_s = 15.0\nperiod_s = 45.0\nend_margin_s = 30.0",
+        "list = [[265.0, 325.0]]",
+    );
+    assert!(text.contains("list = [[265.0, 325.0]]"));
+    let sc = Scenario::from_text(&text, &config()).unwrap();
+    let run = navigate_aided(&sc, AidedOptions::default()).unwrap();
+    let s = &run.summary;
+    let scores = s.scores.as_ref().unwrap();
+    eprintln!(
+        "drive_0708, one 60 s outage: end {:.1} m, max {:.1} m, inside 3σ {:.3}; NHC {} used, \
+         {} rejected, {} without the gate",
+        scores.end_h_max_m,
+        scores.max_h_m,
+        scores.inside_3sigma,
+        s.counts.nhc_used,
+        s.counts.nhc_rejected,
+        s.counts.nhc_recoveries
+    );
+    assert_eq!(scores.outages, 1);
+    assert!(s.counts.nhc_recoveries >= 1, "{:?}", s.counts);
+    // Without the recovery: 407 m for both.
+    assert!(scores.end_h_max_m < 200.0, "{}", scores.end_h_max_m);
+    assert!(scores.max_h_m < 300.0, "{}", scores.max_h_m);
+}

@@ -284,8 +284,8 @@ fn run_slots(v: &mut Slots, s: &AidedSummary) -> Result<()> {
         format!(
             "{} position and {} velocity updates used, {} and {} rejected by the χ² gate \
              (NIS > {:.2}), {} gate recoveries; {} epochs withheld; {} NHC updates used, {} \
-             rejected, {} skipped while turning; {} ZUPT and {} ZARU updates used, {} and {} \
-             rejected",
+             rejected, {} applied without the gate after 1 s of rejections, {} skipped while \
+             turning; {} ZUPT and {} ZARU updates used, {} and {} rejected",
             c.position_used,
             c.velocity_used,
             c.position_rejected,
@@ -295,6 +295,7 @@ fn run_slots(v: &mut Slots, s: &AidedSummary) -> Result<()> {
             c.withheld,
             c.nhc_used,
             c.nhc_rejected,
+            c.nhc_recoveries,
             c.nhc_skipped,
             c.zupt_used,
             c.zaru_used,

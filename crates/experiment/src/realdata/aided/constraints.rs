@@ -10,6 +10,7 @@ use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState};
 use sins_strapdown::mechanization::wgs84::Increment;
 use sins_ukf::{Filter, Manifold, Measurement, Process, Update};
 
+use super::GATE_RECOVERY_S;
 use super::runner::{Runner, fail};
 use super::smooth::Smoothing;
 use crate::realdata::LogRunError;
@@ -40,6 +41,49 @@ pub(super) struct NhcState {
     pub(super) used: u64,
     pub(super) rejected: u64,
     pub(super) skipped: u64,
+    pub(super) recovery: Recovery,
+}
+
+/// The χ² gate's recovery for the updates of a constraint that always
+/// holds (NHC, the odometer), as for the GNSS fixes: when its updates have
+/// been rejected for [`GATE_RECOVERY_S`] without one applied in between,
+/// the next is applied without the gate (and counted). A filter that has
+/// drifted beyond its own σ inside a long outage would otherwise refuse the
+/// constraint that holds it, and drift on: one 60 s outage of `drive_0708`
+/// from 265 s ended 407 m off with 146 NHC updates refused, and ends 127 m
+/// off with the recovery (test `a_long_outage_keeps_its_nhc`). ZUPT and
+/// ZARU keep the plain gate: there it is what refuses a detector that fires
+/// while the vehicle moves.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Recovery {
+    /// When the updates began to be rejected.
+    since: Option<f64>,
+    /// Updates applied without the gate.
+    pub(super) count: u64,
+}
+
+impl Recovery {
+    /// The gate for an update at `t`: `gate`, or none once the updates
+    /// have been rejected long enough.
+    pub(super) fn gate(&mut self, t: f64, gate: f64) -> f64 {
+        match self.since {
+            Some(t0) if t - t0 >= GATE_RECOVERY_S => {
+                self.count += 1;
+                f64::INFINITY
+            }
+            _ => gate,
+        }
+    }
+
+    /// Notes whether the update at `t` was applied.
+    pub(super) fn record<const K: usize>(&mut self, t: f64, u: &Update<K>) {
+        match u {
+            Update::Applied(_) => self.since = None,
+            Update::Rejected(_) => {
+                self.since.get_or_insert(t);
+            }
+        }
+    }
 }
 impl<'a, F, const D: usize> Runner<'a, F, D>
 where
@@ -167,10 +211,9 @@ where
             speed,
             sigma,
         };
-        let u = self
-            .nav
-            .constrain(&m, self.gate1)
-            .map_err(|e| fail(&e, t_k))?;
+        let gate = self.odo_recovery.gate(t_k, self.gate1);
+        let u = self.nav.constrain(&m, gate).map_err(|e| fail(&e, t_k))?;
+        self.odo_recovery.record(t_k, &u);
         count(&mut self.odo, &u);
         Ok(())
     }
@@ -200,11 +243,10 @@ where
             raw_rate: self.nav.last_rate(),
             sigma: c.sigma,
         };
-        match self
-            .nav
-            .constrain(&m, self.gate2)
-            .map_err(|e| fail(&e, t_k))?
-        {
+        let gate = self.nhc.recovery.gate(t_k, self.gate2);
+        let u = self.nav.constrain(&m, gate).map_err(|e| fail(&e, t_k))?;
+        self.nhc.recovery.record(t_k, &u);
+        match u {
             Update::Applied(_) => self.nhc.used += 1,
             Update::Rejected(_) => self.nhc.rejected += 1,
         }

@@ -467,6 +467,7 @@ fn counts<F, const D: usize>(
         nhc_used: r.nhc.used,
         nhc_rejected: r.nhc.rejected,
         nhc_skipped: r.nhc.skipped,
+        nhc_recoveries: r.nhc.recovery.count,
         zupt_used: still.map_or(0, |s| s.zupt.0),
         zupt_rejected: still.map_or(0, |s| s.zupt.1),
         zaru_used: still.map_or(0, |s| s.zaru.0),
@@ -475,5 +476,6 @@ fn counts<F, const D: usize>(
         fine_zupt_rejected: r.fine.1,
         odometer_used: r.odo.0,
         odometer_rejected: r.odo.1,
+        odometer_recoveries: r.odo_recovery.count,
     }
 }

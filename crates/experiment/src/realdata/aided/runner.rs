@@ -12,7 +12,7 @@ use sins_strapdown::mechanization::wgs84::Increment;
 use sins_ukf::consistency::chi2_quantile_exact;
 use sins_ukf::{Filter, FilterError, Manifold, Measurement, Process, Update};
 
-use super::constraints::{NhcState, StillState, still_state};
+use super::constraints::{NhcState, Recovery, StillState, still_state};
 use super::inputs::{Clock, Epoch, TruthCursor, position_cov, velocity_cov};
 use super::output::{Out, STATE_COLUMNS, UPDATE_COLUMNS, nis_of};
 use super::report::EpochResult;
@@ -81,6 +81,8 @@ pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) fine: (u64, u64),
     /// Odometer updates (applied, rejected) and their gate (1 dof).
     pub(super) odo: (u64, u64),
+    /// The odometer gate's recovery.
+    pub(super) odo_recovery: Recovery,
     pub(super) gate1: f64,
 }
 
@@ -147,6 +149,7 @@ where
             still: still_state(earth, af, dt),
             fine: (0, 0),
             odo: (0, 0),
+            odo_recovery: Recovery::default(),
             gate1: gate(1.0),
         }
     }
