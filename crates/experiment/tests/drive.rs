@@ -216,13 +216,14 @@ fn the_drive_cut_to_start_moving_is_aligned_in_motion() {
 #[test]
 fn a_long_outage_keeps_its_nhc() {
     // One 60 s outage over the stop at 265 s, the hard braking at 310 s and
-    // the turn after it. Inside it the filter's pitch drifts (6.5° at 300 s,
-    // against its σ of 0.8°) and the NHC innovations pass the χ² gate;
-    // refused from then on, the constraint let the outage end 407 m off
-    // (146 NHC updates rejected). After 1 s of rejections the next one is
-    // applied without the gate, as for the fixes: 127 m at the end, 228 m
-    // at worst inside. Still far from a 15 s outage's metres; the pitch
-    // runs off before the first rejection.
+    // the turn after it. Inside it the filter's pitch drifts (6.5° off the
+    // fully aided run's at 300 s, against its σ of 0.8°) and the NHC
+    // innovations exceed the χ² gate; refused from then on, the constraint
+    // let the outage end 407 m off (146 NHC updates rejected). With no fix
+    // applied for 1 s, after 1 s of rejections (not broken by a turn) the
+    // next one is applied without the gate, as for the fixes: 153 m at the
+    // end, 228 m at worst inside. Still far from a 15 s outage's metres; the
+    // pitch runs off before the first rejection.
     let text = std::fs::read_to_string(config()).unwrap().replace(
         "start_s = 40.0\nlength_s = 15.0\nperiod_s = 45.0\nend_margin_s = 30.0",
         "list = [[265.0, 325.0]]",

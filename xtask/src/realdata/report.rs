@@ -283,9 +283,9 @@ fn run_slots(v: &mut Slots, s: &AidedSummary) -> Result<()> {
         "counts",
         format!(
             "{} position and {} velocity updates used, {} and {} rejected by the χ² gate \
-             (NIS > {:.2}), {} gate recoveries; {} epochs withheld; {} NHC updates used, {} \
-             rejected, {} applied without the gate after 1 s of rejections, {} skipped while \
-             turning; {} ZUPT and {} ZARU updates used, {} and {} rejected",
+             (NIS > {:.2}), {} gate recoveries; {} epochs withheld; {} NHC updates used ({} of \
+             them without the gate, coasting after 1 s of rejections), {} rejected, {} skipped \
+             while turning; {} ZUPT and {} ZARU updates used, {} and {} rejected",
             c.position_used,
             c.velocity_used,
             c.position_rejected,
@@ -294,8 +294,8 @@ fn run_slots(v: &mut Slots, s: &AidedSummary) -> Result<()> {
             c.gate_recoveries,
             c.withheld,
             c.nhc_used,
-            c.nhc_rejected,
             c.nhc_recoveries,
+            c.nhc_rejected,
             c.nhc_skipped,
             c.zupt_used,
             c.zaru_used,

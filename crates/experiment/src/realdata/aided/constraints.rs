@@ -44,16 +44,19 @@ pub(super) struct NhcState {
     pub(super) recovery: Recovery,
 }
 
-/// The χ² gate's recovery for the updates of a constraint that always
-/// holds (NHC, the odometer), as for the GNSS fixes: when its updates have
-/// been rejected for [`GATE_RECOVERY_S`] without one applied in between,
-/// the next is applied without the gate (and counted). A filter that has
-/// drifted beyond its own σ inside a long outage would otherwise refuse the
-/// constraint that holds it, and drift on: one 60 s outage of `drive_0708`
-/// from 265 s ended 407 m off with 146 NHC updates refused, and ends 127 m
-/// off with the recovery (test `a_long_outage_keeps_its_nhc`). ZUPT and
-/// ZARU keep the plain gate: there it is what refuses a detector that fires
-/// while the vehicle moves.
+/// The χ² gate's recovery for NHC while the filter coasts, as for the
+/// GNSS fixes: when the NHC updates have been rejected for
+/// [`GATE_RECOVERY_S`] without one applied or skipped (a turn) in between,
+/// and no GNSS update has been applied for as long, the next is applied
+/// without the gate (and counted). A filter that has drifted beyond its own
+/// σ inside a long outage would otherwise refuse the constraint that holds
+/// it, and drift on: one 60 s outage of `drive_0708` from 265 s ended 407 m
+/// off with 146 NHC updates refused, and ends 153 m off with the recovery
+/// (test `a_long_outage_keeps_its_nhc`). With the fixes coming in, the
+/// filter is where they say, and rejections mean the constraint does not
+/// hold (a wrong mount or lever arm, a skid): the gate keeps its word.
+/// ZUPT, ZARU and the odometer (no scale-factor state: a tyre's scale
+/// error is what its gate refuses) keep the plain gate.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Recovery {
     /// When the updates began to be rejected.
@@ -73,6 +76,11 @@ impl Recovery {
             }
             _ => gate,
         }
+    }
+
+    /// Forgets the rejections so far (the run of them is broken).
+    pub(super) fn reset(&mut self) {
+        self.since = None;
     }
 
     /// Notes whether the update at `t` was applied.
@@ -211,9 +219,10 @@ where
             speed,
             sigma,
         };
-        let gate = self.odo_recovery.gate(t_k, self.gate1);
-        let u = self.nav.constrain(&m, gate).map_err(|e| fail(&e, t_k))?;
-        self.odo_recovery.record(t_k, &u);
+        let u = self
+            .nav
+            .constrain(&m, self.gate1)
+            .map_err(|e| fail(&e, t_k))?;
         count(&mut self.odo, &u);
         Ok(())
     }
@@ -236,6 +245,7 @@ where
         self.nhc.yaw = (0.0, 0.0);
         if yaw_rate.abs() > c.max_yaw_rate {
             self.nhc.skipped += 1;
+            self.nhc.recovery.reset();
             return Ok(());
         }
         let m = NonHolonomic {
@@ -243,7 +253,11 @@ where
             raw_rate: self.nav.last_rate(),
             sigma: c.sigma,
         };
-        let gate = self.nhc.recovery.gate(t_k, self.gate2);
+        let gate = if t_k - self.last_fix >= GATE_RECOVERY_S {
+            self.nhc.recovery.gate(t_k, self.gate2)
+        } else {
+            self.gate2
+        };
         let u = self.nav.constrain(&m, gate).map_err(|e| fail(&e, t_k))?;
         self.nhc.recovery.record(t_k, &u);
         match u {

@@ -88,7 +88,8 @@ pub const UNKNOWN_YAW_SIGMA: f64 = 1.8;
 /// When the position updates have been rejected by the gate for this long
 /// without a break, the next one is applied without the gate (and
 /// counted): a filter that has drifted beyond its own σ — after an outage,
-/// say — would otherwise refuse every fix from then on.
+/// say — would otherwise refuse every fix from then on. The same holds for
+/// NHC while no fix has been applied for as long (`constraints::Recovery`).
 pub const GATE_RECOVERY_S: f64 = 1.0;
 
 fn input(msg: impl Into<String>) -> LogRunError {

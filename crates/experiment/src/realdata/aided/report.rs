@@ -140,8 +140,8 @@ pub struct CountSummary {
     pub nhc_rejected: u64,
     /// NHC updates left out while turning.
     pub nhc_skipped: u64,
-    /// NHC updates applied without the gate after [`super::GATE_RECOVERY_S`]
-    /// of rejections.
+    /// Of the NHC updates applied, those applied without the gate after
+    /// [`super::GATE_RECOVERY_S`] of rejections with no GNSS update applied.
     pub nhc_recoveries: u64,
     /// Zero-velocity updates applied.
     pub zupt_used: u64,
@@ -161,9 +161,6 @@ pub struct CountSummary {
     pub odometer_used: u64,
     /// … rejected by the gate (1 dof).
     pub odometer_rejected: u64,
-    /// … applied without the gate after [`super::GATE_RECOVERY_S`] of
-    /// rejections.
-    pub odometer_recoveries: u64,
 }
 
 /// What the stationarity detector found (with ZUPT or ZARU on).

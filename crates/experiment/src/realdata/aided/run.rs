@@ -126,7 +126,7 @@ where
         smoother_nodes: r.nav.filter().nodes(),
         still,
         smoothed,
-        wall_s: wall.elapsed().as_secs_f64(),
+        wall,
         warnings,
     };
     Ok(assemble(sc, af, r, &inp.windows, start, done))
@@ -156,8 +156,10 @@ fn imu_to_start(
     let why = match method {
         Method::Motion { .. } => format!(
             " (aligned in motion: the first visible GNSS epoch faster than \
-             aided.yaw_speed_mps = {} m/s with another 1–2 s before it)",
-            earth.start_mode.yaw_speed_mps
+             aided.yaw_speed_mps = {} m/s with another {}–{} s before it)",
+            earth.start_mode.yaw_speed_mps,
+            super::MOTION_WINDOW_S,
+            2.0 * super::MOTION_WINDOW_S
         ),
         Method::Align { static_s, .. } => format!(" (after {static_s:.1} s standing)"),
         Method::Truth(_) => String::new(),
@@ -183,7 +185,8 @@ struct Done {
     smoother_nodes: Option<usize>,
     still: Option<StillState>,
     smoothed: Option<Forward>,
-    wall_s: f64,
+    /// When the run began (`summary.json`'s `wall_s` runs to the scores).
+    wall: Instant,
     warnings: Vec<String>,
 }
 
@@ -223,7 +226,7 @@ fn assemble<F, const D: usize>(
         smoother_nodes: done.smoother_nodes,
         scores,
         forward_scores,
-        wall_s: done.wall_s,
+        wall_s: done.wall.elapsed().as_secs_f64(),
     };
     AidedRun {
         epochs: epoch_errors(&r.results, r.epochs),
@@ -476,6 +479,5 @@ fn counts<F, const D: usize>(
         fine_zupt_rejected: r.fine.1,
         odometer_used: r.odo.0,
         odometer_rejected: r.odo.1,
-        odometer_recoveries: r.odo_recovery.count,
     }
 }

@@ -12,7 +12,7 @@ use sins_strapdown::mechanization::wgs84::Increment;
 use sins_ukf::consistency::chi2_quantile_exact;
 use sins_ukf::{Filter, FilterError, Manifold, Measurement, Process, Update};
 
-use super::constraints::{NhcState, Recovery, StillState, still_state};
+use super::constraints::{NhcState, StillState, still_state};
 use super::inputs::{Clock, Epoch, TruthCursor, position_cov, velocity_cov};
 use super::output::{Out, STATE_COLUMNS, UPDATE_COLUMNS, nis_of};
 use super::report::EpochResult;
@@ -67,6 +67,9 @@ pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) standing: Option<Standing>,
     pub(super) withheld: u64,
     pub(super) rejected_since: Option<f64>,
+    /// When a GNSS position or velocity update was last applied (relative
+    /// time; −∞ before the first).
+    pub(super) last_fix: f64,
     pub(super) recoveries: u64,
     pub(super) pos_nis: Vec<f64>,
     pub(super) vel_nis: Vec<f64>,
@@ -81,8 +84,6 @@ pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) fine: (u64, u64),
     /// Odometer updates (applied, rejected) and their gate (1 dof).
     pub(super) odo: (u64, u64),
-    /// The odometer gate's recovery.
-    pub(super) odo_recovery: Recovery,
     pub(super) gate1: f64,
 }
 
@@ -138,6 +139,7 @@ where
             standing: None,
             withheld: 0,
             rejected_since: None,
+            last_fix: f64::NEG_INFINITY,
             recoveries: 0,
             pos_nis: Vec::new(),
             vel_nis: Vec::new(),
@@ -149,7 +151,6 @@ where
             still: still_state(earth, af, dt),
             fine: (0, 0),
             odo: (0, 0),
-            odo_recovery: Recovery::default(),
             gate1: gate(1.0),
         }
     }
@@ -164,6 +165,7 @@ where
             self.withheld += 1;
         } else if first && self.align_start {
             used = true; // the alignment put the filter here
+            self.last_fix = e.t;
         } else if e.t <= self.fine_until && !self.yaw_known {
             // Fine alignment with the heading unknown: zero velocity only
             // (the antenna's lever arm would turn the fixes into a heading
@@ -260,6 +262,9 @@ where
             }
             _ => nan,
         };
+        if used {
+            self.last_fix = e.t;
+        }
         Ok((pos, vel, used))
     }
 
