@@ -299,3 +299,45 @@ pub(super) fn count<const K: usize>(c: &mut (u64, u64), u: &Update<K>) {
         Update::Rejected(_) => c.1 += 1,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{SMatrix, SVector};
+    use sins_ukf::{Innovation, Update};
+
+    use super::{GATE_RECOVERY_S, Recovery};
+
+    fn innovation() -> Innovation<2> {
+        Innovation {
+            residual: SVector::zeros(),
+            covariance: SMatrix::identity(),
+            nis: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_gate_lifts_after_a_second_of_rejections_and_only_then() {
+        let gate = 18.4;
+        let mut r = Recovery::default();
+        // Rejections at 10 Hz from t = 0: the gate holds until a second has
+        // passed.
+        for k in 0..10 {
+            let t = f64::from(k) * GATE_RECOVERY_S / 10.0;
+            assert_eq!(r.gate(t, gate), gate, "t = {t}");
+            r.record(t, &Update::Rejected(innovation()));
+        }
+        let t = GATE_RECOVERY_S;
+        assert_eq!(r.gate(t, gate), f64::INFINITY);
+        assert_eq!(r.count, 1);
+        // An update applied ends the run of rejections…
+        r.record(t, &Update::Applied(innovation()));
+        assert_eq!(r.gate(t + 5.0, gate), gate);
+        // …and so does a reset (a turn), however long they went on.
+        r.record(10.0, &Update::Rejected(innovation()));
+        r.reset();
+        r.record(12.0, &Update::Rejected(innovation()));
+        assert_eq!(r.gate(12.5, gate), gate);
+        assert_eq!(r.gate(13.0, gate), f64::INFINITY);
+        assert_eq!(r.count, 2);
+    }
+}
