@@ -11,7 +11,7 @@ use sins_strapdown::mechanization::wgs84::Increment;
 use sins_ukf::{Filter, Manifold, Measurement, Process, Update};
 
 use super::GATE_RECOVERY_S;
-use super::runner::{Runner, fail};
+use super::runner::{Recovery, Runner, fail};
 use super::smooth::Smoothing;
 use crate::realdata::LogRunError;
 use crate::scenario::{AidedFilter, EarthSettings};
@@ -44,55 +44,6 @@ pub(super) struct NhcState {
     pub(super) recovery: Recovery,
 }
 
-/// The χ² gate's recovery for NHC while the filter coasts, as for the
-/// GNSS fixes: when the NHC updates have been rejected for
-/// [`GATE_RECOVERY_S`] without one applied or skipped (a turn) in between,
-/// and no GNSS update has been applied for as long, the next is applied
-/// without the gate (and counted). A filter that has drifted beyond its own
-/// σ inside a long outage would otherwise refuse the constraint that holds
-/// it, and drift on: one 60 s outage of `drive_0708` from 265 s ended 407 m
-/// off with 146 NHC updates refused, and ends 153 m off with the recovery
-/// (test `a_long_outage_keeps_its_nhc`). With the fixes coming in, the
-/// filter is where they say, and rejections mean the constraint does not
-/// hold (a wrong mount or lever arm, a skid): the gate keeps its word.
-/// ZUPT, ZARU and the odometer (no scale-factor state: a tyre's scale
-/// error is what its gate refuses) keep the plain gate.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct Recovery {
-    /// When the updates began to be rejected.
-    since: Option<f64>,
-    /// Updates applied without the gate.
-    pub(super) count: u64,
-}
-
-impl Recovery {
-    /// The gate for an update at `t`: `gate`, or none once the updates
-    /// have been rejected long enough.
-    pub(super) fn gate(&mut self, t: f64, gate: f64) -> f64 {
-        match self.since {
-            Some(t0) if t - t0 >= GATE_RECOVERY_S => {
-                self.count += 1;
-                f64::INFINITY
-            }
-            _ => gate,
-        }
-    }
-
-    /// Forgets the rejections so far (the run of them is broken).
-    pub(super) fn reset(&mut self) {
-        self.since = None;
-    }
-
-    /// Notes whether the update at `t` was applied.
-    pub(super) fn record<const K: usize>(&mut self, t: f64, u: &Update<K>) {
-        match u {
-            Update::Applied(_) => self.since = None,
-            Update::Rejected(_) => {
-                self.since.get_or_insert(t);
-            }
-        }
-    }
-}
 impl<'a, F, const D: usize> Runner<'a, F, D>
 where
     InsState: Manifold<D>,
@@ -297,47 +248,5 @@ pub(super) fn count<const K: usize>(c: &mut (u64, u64), u: &Update<K>) {
     match u {
         Update::Applied(_) => c.0 += 1,
         Update::Rejected(_) => c.1 += 1,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use nalgebra::{SMatrix, SVector};
-    use sins_ukf::{Innovation, Update};
-
-    use super::{GATE_RECOVERY_S, Recovery};
-
-    fn innovation() -> Innovation<2> {
-        Innovation {
-            residual: SVector::zeros(),
-            covariance: SMatrix::identity(),
-            nis: 0.0,
-        }
-    }
-
-    #[test]
-    fn the_gate_lifts_after_a_second_of_rejections_and_only_then() {
-        let gate = 18.4;
-        let mut r = Recovery::default();
-        // Rejections at 10 Hz from t = 0: the gate holds until a second has
-        // passed.
-        for k in 0..10 {
-            let t = f64::from(k) * GATE_RECOVERY_S / 10.0;
-            assert_eq!(r.gate(t, gate), gate, "t = {t}");
-            r.record(t, &Update::Rejected(innovation()));
-        }
-        let t = GATE_RECOVERY_S;
-        assert_eq!(r.gate(t, gate), f64::INFINITY);
-        assert_eq!(r.count, 1);
-        // An update applied ends the run of rejections…
-        r.record(t, &Update::Applied(innovation()));
-        assert_eq!(r.gate(t + 5.0, gate), gate);
-        // …and so does a reset (a turn), however long they went on.
-        r.record(10.0, &Update::Rejected(innovation()));
-        r.reset();
-        r.record(12.0, &Update::Rejected(innovation()));
-        assert_eq!(r.gate(12.5, gate), gate);
-        assert_eq!(r.gate(13.0, gate), f64::INFINITY);
-        assert_eq!(r.count, 2);
     }
 }

@@ -89,7 +89,7 @@ pub const UNKNOWN_YAW_SIGMA: f64 = 1.8;
 /// without a break, the next one is applied without the gate (and
 /// counted): a filter that has drifted beyond its own σ — after an outage,
 /// say — would otherwise refuse every fix from then on. The same holds for
-/// NHC while no fix has been applied for as long (`constraints::Recovery`).
+/// NHC while no fix has been applied for as long (`runner::Recovery`).
 pub const GATE_RECOVERY_S: f64 = 1.0;
 
 fn input(msg: impl Into<String>) -> LogRunError {

@@ -152,30 +152,32 @@ fn imu_to_start(
         _ => (imu_first.max(0.0), None),
     };
     let pre = sampler::read_to_start(sampler, from, window, t_start)?;
-    // Why the start came where it did, when it is not the first epoch's.
-    let why = match method {
-        Method::Motion { .. } => format!(
-            " (aligned in motion: the first visible GNSS epoch faster than \
-             aided.yaw_speed_mps = {} m/s with another {}–{} s before it)",
-            earth.start_mode.yaw_speed_mps,
-            super::MOTION_WINDOW_S,
-            2.0 * super::MOTION_WINDOW_S
-        ),
-        Method::Align { static_s, .. } => format!(" (after {static_s:.1} s standing)"),
-        Method::Truth(_) => String::new(),
-    };
     match pre.carry {
         Some(carry) => Ok((pre, carry)),
-        None => Err(input(format!(
-            "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s \
+        None => {
+            // Why the start came where it did, when it is not the first epoch's.
+            let why = match method {
+                Method::Motion { .. } => format!(
+                    " (aligned in motion: the first visible GNSS epoch faster than \
+                     aided.yaw_speed_mps = {} m/s with another {}–{} s before it)",
+                    earth.start_mode.yaw_speed_mps,
+                    super::MOTION_WINDOW_S,
+                    2.0 * super::MOTION_WINDOW_S
+                ),
+                Method::Align { static_s, .. } => format!(" (after {static_s:.1} s standing)"),
+                Method::Truth(_) => String::new(),
+            };
+            Err(input(format!(
+                "the IMU log ({}) ends at {:.3} s GPS, before the filter could start at {:.3} s \
              GPS{why}: if it does not overlap the GNSS log ({:.3} … {:.3} s GPS) in time, check \
              imu.time_offset_s, log.imu_start_gps_s, log.gps_week",
-            inputs::imu_name(earth),
-            clock.gps(sampler.prev_t.unwrap_or(imu_first)),
-            clock.gps(t_start),
-            clock.gps(0.0),
-            clock.gps(last_gnss)
-        ))),
+                inputs::imu_name(earth),
+                clock.gps(sampler.prev_t.unwrap_or(imu_first)),
+                clock.gps(t_start),
+                clock.gps(0.0),
+                clock.gps(last_gnss)
+            )))
+        }
     }
 }
 
@@ -466,7 +468,7 @@ fn counts<F, const D: usize>(
         withheld: r.withheld,
         before_start: start_idx as u64,
         gate_nis: r.gate,
-        gate_recoveries: r.recoveries,
+        gate_recoveries: r.fix_recovery.count,
         nhc_used: r.nhc.used,
         nhc_rejected: r.nhc.rejected,
         nhc_skipped: r.nhc.skipped,

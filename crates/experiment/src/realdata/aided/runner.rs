@@ -49,6 +49,55 @@ pub(super) struct Standing {
     pub(super) turned: f64,
 }
 
+/// The χ² gate's recovery, for the GNSS fixes and for NHC while the filter
+/// coasts: when the updates have been rejected for [`GATE_RECOVERY_S`]
+/// without one applied in between (for NHC: nor skipped in a turn, and no
+/// fix applied for as long), the next is applied without the gate (and
+/// counted). A filter that has drifted beyond its own
+/// σ inside a long outage would otherwise refuse the constraint that holds
+/// it, and drift on: one 60 s outage of `drive_0708` from 265 s ended 407 m
+/// off with 146 NHC updates refused, and ends 153 m off with the recovery
+/// (test `a_long_outage_keeps_its_nhc`). With the fixes coming in, the
+/// filter is where they say, and rejections mean the constraint does not
+/// hold (a wrong mount or lever arm, a skid): the gate keeps its word.
+/// ZUPT, ZARU and the odometer (no scale-factor state: a tyre's scale
+/// error is what its gate refuses) keep the plain gate.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Recovery {
+    /// When the updates began to be rejected.
+    since: Option<f64>,
+    /// Updates applied without the gate.
+    pub(super) count: u64,
+}
+
+impl Recovery {
+    /// The gate for an update at `t`: `gate`, or none once the updates
+    /// have been rejected long enough.
+    pub(super) fn gate(&mut self, t: f64, gate: f64) -> f64 {
+        match self.since {
+            Some(t0) if t - t0 >= GATE_RECOVERY_S => {
+                self.count += 1;
+                f64::INFINITY
+            }
+            _ => gate,
+        }
+    }
+
+    /// Forgets the rejections so far (the run of them is broken).
+    pub(super) fn reset(&mut self) {
+        self.since = None;
+    }
+
+    /// Notes whether the update at `t` was applied.
+    pub(super) fn record<const K: usize>(&mut self, t: f64, u: &Update<K>) {
+        match u {
+            Update::Applied(_) => self.since = None,
+            Update::Rejected(_) => {
+                self.since.get_or_insert(t);
+            }
+        }
+    }
+}
 /// The filter and everything it accumulates while the logs stream by.
 pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) earth: &'a EarthSettings,
@@ -66,11 +115,11 @@ pub(super) struct Runner<'a, F, const D: usize> {
     /// A static alignment without gyrocompassing, until the heading is set.
     pub(super) standing: Option<Standing>,
     pub(super) withheld: u64,
-    pub(super) rejected_since: Option<f64>,
+    /// The fixes' gate recovery (its count: epochs applied without the gate).
+    pub(super) fix_recovery: Recovery,
     /// When a GNSS position or velocity update was last applied (relative
     /// time; −∞ before the first).
     pub(super) last_fix: f64,
-    pub(super) recoveries: u64,
     pub(super) pos_nis: Vec<f64>,
     pub(super) vel_nis: Vec<f64>,
     pub(super) nhc: NhcState,
@@ -138,9 +187,8 @@ where
             yaw_known: false,
             standing: None,
             withheld: 0,
-            rejected_since: None,
+            fix_recovery: Recovery::default(),
             last_fix: f64::NEG_INFINITY,
-            recoveries: 0,
             pos_nis: Vec::new(),
             vel_nis: Vec::new(),
             nhc: NhcState::default(),
@@ -227,23 +275,12 @@ where
     /// The GNSS updates of an epoch: (NIS, used, innovation) of the position
     /// and of the velocity, and whether either was applied.
     pub(super) fn gnss(&mut self, e: &Epoch) -> Result<(UpdateRow, UpdateRow, bool), LogRunError> {
-        let gate = match self.rejected_since {
-            Some(t0) if e.t - t0 >= GATE_RECOVERY_S => {
-                self.recoveries += 1;
-                f64::INFINITY
-            }
-            _ => self.gate,
-        };
+        let gate = self.fix_recovery.gate(e.t, self.gate);
         let u = self
             .nav
             .position(&e.rec.pos, &position_cov(e, self.earth), gate)
             .map_err(|er| fail(&er, e.t))?;
-        match u {
-            Update::Applied(_) => self.rejected_since = None,
-            Update::Rejected(_) => {
-                self.rejected_since.get_or_insert(e.t);
-            }
-        }
+        self.fix_recovery.record(e.t, &u);
         let mut used = matches!(u, Update::Applied(_));
         let pos = nis_of(&u);
         self.pos_nis.push(pos.0);
@@ -358,5 +395,48 @@ where
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{SMatrix, SVector};
+    use sins_ukf::{Innovation, Update};
+
+    use super::super::GATE_RECOVERY_S;
+    use super::Recovery;
+
+    fn innovation() -> Innovation<2> {
+        Innovation {
+            residual: SVector::zeros(),
+            covariance: SMatrix::identity(),
+            nis: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_gate_lifts_after_a_second_of_rejections_and_only_then() {
+        let gate = 18.4;
+        let mut r = Recovery::default();
+        // Rejections at 10 Hz from t = 0: the gate holds until a second has
+        // passed.
+        for k in 0..10 {
+            let t = f64::from(k) * GATE_RECOVERY_S / 10.0;
+            assert_eq!(r.gate(t, gate), gate, "t = {t}");
+            r.record(t, &Update::Rejected(innovation()));
+        }
+        let t = GATE_RECOVERY_S;
+        assert_eq!(r.gate(t, gate), f64::INFINITY);
+        assert_eq!(r.count, 1);
+        // An update applied ends the run of rejections…
+        r.record(t, &Update::Applied(innovation()));
+        assert_eq!(r.gate(t + 5.0, gate), gate);
+        // …and so does a reset (a turn), however long they went on.
+        r.record(10.0, &Update::Rejected(innovation()));
+        r.reset();
+        r.record(12.0, &Update::Rejected(innovation()));
+        assert_eq!(r.gate(12.5, gate), gate);
+        assert_eq!(r.gate(13.0, gate), f64::INFINITY);
+        assert_eq!(r.count, 2);
     }
 }
