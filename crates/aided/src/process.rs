@@ -118,25 +118,26 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     v.cross_matrix()
 }
 
-impl InsProcess<'_> {
-    /// The continuous `F` (`D × D`, 15 or 21) at `x`.
-    fn f_matrix<const D: usize>(&self, x: &InsState) -> SMatrix<f64, D, D> {
-        let inc = x.compensate(&self.raw);
-        let (f, w) = (inc.dv / inc.dt, inc.dtheta / inc.dt);
-        let n = &x.nav;
-        let (lat, h) = (n.pos.lat, n.pos.h);
-        let site = Site::new(lat, h);
+/// The blocks of `F` that the navigation frame's kinematics make (position
+/// `r`, velocity `v`, attitude error `ψ`): `F_rr, F_rv = I, F_vr, F_vv,
+/// F_ψr, F_ψv`, from the position (through `site`, at height `h`) and the
+/// NED velocity.
+struct NavBlocks {
+    rr: Matrix3<f64>,
+    vr: Matrix3<f64>,
+    vv: Matrix3<f64>,
+    pr: Matrix3<f64>,
+    pv: Matrix3<f64>,
+}
+
+impl NavBlocks {
+    fn new(site: &Site, h: f64, vel: &Vector3<f64>) -> Self {
         let (rm, rn) = (site.r_meridian + h, site.r_prime_vertical + h);
         let (s, c) = (site.sin_lat, site.cos_lat);
         let t = s / c;
-        let (vn, ve, vd) = (n.vel.x, n.vel.y, n.vel.z);
+        let (vn, ve, vd) = (vel.x, vel.y, vel.z);
         let g = site.gravity;
         let we = OMEGA_IE;
-        let cbn = n.att.to_rotation_matrix().into_inner();
-        let mut m = SMatrix::<f64, D, D>::zeros();
-        let mut put = |r: usize, col: usize, b: &Matrix3<f64>| {
-            m.fixed_view_mut::<3, 3>(r, col).copy_from(b);
-        };
         let frr = Matrix3::new(
             -vd / rm,
             0.0,
@@ -183,19 +184,42 @@ impl InsProcess<'_> {
             -ve * t / (rn * rn),
         );
         let fpv = Matrix3::new(0.0, 1.0 / rn, 0.0, -1.0 / rm, 0.0, 0.0, 0.0, -t / rn, 0.0);
+        Self {
+            rr: frr,
+            vr: fvr,
+            vv: fvv,
+            pr: fpr,
+            pv: fpv,
+        }
+    }
+}
+
+impl InsProcess<'_> {
+    /// The continuous `F` (`D × D`, 15 or 21) at `x`.
+    fn f_matrix<const D: usize>(&self, x: &InsState) -> SMatrix<f64, D, D> {
+        let inc = x.compensate(&self.raw);
+        let (f, w) = (inc.dv / inc.dt, inc.dtheta / inc.dt);
+        let n = &x.nav;
+        let site = Site::new(n.pos.lat, n.pos.h);
+        let cbn = n.att.to_rotation_matrix().into_inner();
+        let mut m = SMatrix::<f64, D, D>::zeros();
+        let mut put = |r: usize, col: usize, b: &Matrix3<f64>| {
+            m.fixed_view_mut::<3, 3>(r, col).copy_from(b);
+        };
+        let nb = NavBlocks::new(&site, n.pos.h, &n.vel);
         let w_in = site.earth_rate() + site.transport_rate(&n.vel);
         // The compensation's derivatives: 1/(1 + s) (KF-GINS takes them as 1).
         let one = Vector3::repeat(1.0);
         let dg = Matrix3::from_diagonal(&one.component_div(&(one + x.sg)));
         let da = Matrix3::from_diagonal(&one.component_div(&(one + x.sa)));
-        put(idx::R, idx::R, &frr);
+        put(idx::R, idx::R, &nb.rr);
         put(idx::R, idx::V, &Matrix3::identity());
-        put(idx::V, idx::R, &fvr);
-        put(idx::V, idx::V, &fvv);
+        put(idx::V, idx::R, &nb.vr);
+        put(idx::V, idx::V, &nb.vv);
         put(idx::V, idx::PSI, &skew(&(cbn * f)));
         put(idx::V, idx::BA, &(cbn * da));
-        put(idx::PSI, idx::R, &fpr);
-        put(idx::PSI, idx::V, &fpv);
+        put(idx::PSI, idx::R, &nb.pr);
+        put(idx::PSI, idx::V, &nb.pv);
         put(idx::PSI, idx::PSI, &-skew(&w_in));
         put(idx::PSI, idx::BG, &-(cbn * dg));
         // δḃ = w_b: no deterministic part (see the module docs).

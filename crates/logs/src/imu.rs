@@ -88,6 +88,47 @@ impl ImuReader<BufReader<File>> {
     }
 }
 
+/// The kind of a CSV IMU log and its columns of t, accel xyz, gyro xyz in
+/// the header `names` (line `n` of `path`, `text`).
+fn csv_columns(
+    names: &[String],
+    text: &str,
+    path: &Path,
+    n: usize,
+) -> Result<(ImuKind, [usize; 7]), LogError> {
+    let find = |cols: &[&str]| -> Option<[usize; 7]> {
+        let mut out = [0; 7];
+        for (o, c) in out.iter_mut().zip(cols) {
+            *o = names.iter().position(|n| n == c)?;
+        }
+        Some(out)
+    };
+    let (kind, cols) = if let Some(c) = find(&RATE_COLUMNS) {
+        (ImuKind::Rates, c)
+    } else if let Some(c) = find(&INCREMENT_COLUMNS) {
+        (ImuKind::Increments, c)
+    } else {
+        return Err(LogError::at(
+            path,
+            Some(n),
+            format!(
+                "not an IMU header: expected the columns {} (rates) or {} (increments), found `{text}`",
+                RATE_COLUMNS.join(","),
+                INCREMENT_COLUMNS.join(",")
+            ),
+        ));
+    };
+    // Records are t, accel, gyro: the increment header lists the
+    // gyros first.
+    let cols = match kind {
+        ImuKind::Rates => cols,
+        ImuKind::Increments => [
+            cols[0], cols[4], cols[5], cols[6], cols[1], cols[2], cols[3],
+        ],
+    };
+    Ok((kind, cols))
+}
+
 impl<R: BufRead> ImuReader<R> {
     /// Recognises the format from the first line that is not blank or a
     /// comment: a CSV header naming the rate or increment columns, or seven
@@ -100,36 +141,7 @@ impl<R: BufRead> ImuReader<R> {
         let (n, text) = first?;
         if let Some(delim) = csv_delimiter(&text) {
             let names = csv_names(&text, delim);
-            let find = |cols: &[&str]| -> Option<[usize; 7]> {
-                let mut out = [0; 7];
-                for (o, c) in out.iter_mut().zip(cols) {
-                    *o = names.iter().position(|n| n == c)?;
-                }
-                Some(out)
-            };
-            let (kind, cols) = if let Some(c) = find(&RATE_COLUMNS) {
-                (ImuKind::Rates, c)
-            } else if let Some(c) = find(&INCREMENT_COLUMNS) {
-                (ImuKind::Increments, c)
-            } else {
-                return Err(LogError::at(
-                    path,
-                    Some(n),
-                    format!(
-                        "not an IMU header: expected the columns {} (rates) or {} (increments), found `{text}`",
-                        RATE_COLUMNS.join(","),
-                        INCREMENT_COLUMNS.join(",")
-                    ),
-                ));
-            };
-            // Records are t, accel, gyro: the increment header lists the
-            // gyros first.
-            let cols = match kind {
-                ImuKind::Rates => cols,
-                ImuKind::Increments => [
-                    cols[0], cols[4], cols[5], cols[6], cols[1], cols[2], cols[3],
-                ],
-            };
+            let (kind, cols) = csv_columns(&names, &text, path, n)?;
             let odo = names.iter().position(|n| n == ODOMETER_COLUMN);
             return Ok(Self {
                 lines,

@@ -220,38 +220,8 @@ impl<R: BufRead> PosReader<R> {
             } else {
                 Time::WeekSeconds
             });
-        let (t, rest) = match time {
-            Time::Calendar => {
-                let (Some(d), Some(c)) = (tok.first(), tok.get(1)) else {
-                    return Err(err("no date and time".into()));
-                };
-                let ymd: Vec<i64> = d.split('/').filter_map(|v| v.parse().ok()).collect();
-                let hms: Vec<&str> = c.split(':').collect();
-                if ymd.len() != 3 || hms.len() != 3 {
-                    return Err(err(format!(
-                        "`{d} {c}` is not a time yyyy/mm/dd hh:mm:ss.sss"
-                    )));
-                }
-                let (h, m) = (hms[0].parse::<i64>(), hms[1].parse::<i64>());
-                let s = hms[2].parse::<f64>();
-                match (h, m, s) {
-                    (Ok(h), Ok(m), Ok(s)) if s.is_finite() => {
-                        (gps_seconds(ymd[0], ymd[1], ymd[2], h, m, s), &tok[2..])
-                    }
-                    _ => return Err(err(format!("`{c}` is not a time hh:mm:ss.sss"))),
-                }
-            }
-            Time::WeekSeconds => {
-                let w = tok.first().and_then(|v| v.parse::<f64>().ok());
-                let s = tok.get(1).and_then(|v| v.parse::<f64>().ok());
-                match (w, s) {
-                    (Some(w), Some(s)) if w.is_finite() && s.is_finite() => {
-                        (w * 604_800.0 + s, &tok[2..])
-                    }
-                    _ => return Err(err("expected GPS week and seconds of week".into())),
-                }
-            }
-        };
+        let t = epoch_time(time, &tok, &err)?;
+        let rest = &tok[2..];
         let need = if self.velocity { 22 } else { 13 };
         if rest.len() < need {
             return Err(err(format!(
@@ -259,16 +229,7 @@ impl<R: BufRead> PosReader<R> {
                 rest.len()
             )));
         }
-        let mut v = Vec::with_capacity(rest.len());
-        for (i, f) in rest.iter().enumerate() {
-            let x: f64 = f
-                .parse()
-                .map_err(|_| err(format!("field {}: `{f}` is not a number", i + 3)))?;
-            if !x.is_finite() {
-                return Err(err(format!("field {}: {x} is not finite", i + 3)));
-            }
-            v.push(x);
-        }
+        let v = numbers(rest, &err)?;
         let quality = Quality::from_code(v[3])
             .ok_or_else(|| err(format!("Q = {} is not a solution quality (1–6)", v[3])))?;
         let (pos, pos_cov, c_en) = if self.ecef {
@@ -301,6 +262,57 @@ impl<R: BufRead> PosReader<R> {
             vel,
         })
     }
+}
+
+/// The epoch's time, GPS seconds, from the record's first two fields
+/// (`yyyy/mm/dd hh:mm:ss.sss` or GPS week and seconds of week).
+fn epoch_time(time: Time, tok: &[&str], err: &dyn Fn(String) -> LogError) -> Result<f64, LogError> {
+    match time {
+        Time::Calendar => {
+            let (Some(d), Some(c)) = (tok.first(), tok.get(1)) else {
+                return Err(err("no date and time".into()));
+            };
+            let ymd: Vec<i64> = d.split('/').filter_map(|v| v.parse().ok()).collect();
+            let hms: Vec<&str> = c.split(':').collect();
+            if ymd.len() != 3 || hms.len() != 3 {
+                return Err(err(format!(
+                    "`{d} {c}` is not a time yyyy/mm/dd hh:mm:ss.sss"
+                )));
+            }
+            let (h, m) = (hms[0].parse::<i64>(), hms[1].parse::<i64>());
+            let s = hms[2].parse::<f64>();
+            match (h, m, s) {
+                (Ok(h), Ok(m), Ok(s)) if s.is_finite() => {
+                    Ok(gps_seconds(ymd[0], ymd[1], ymd[2], h, m, s))
+                }
+                _ => Err(err(format!("`{c}` is not a time hh:mm:ss.sss"))),
+            }
+        }
+        Time::WeekSeconds => {
+            let w = tok.first().and_then(|v| v.parse::<f64>().ok());
+            let s = tok.get(1).and_then(|v| v.parse::<f64>().ok());
+            match (w, s) {
+                (Some(w), Some(s)) if w.is_finite() && s.is_finite() => Ok(w * 604_800.0 + s),
+                _ => Err(err("expected GPS week and seconds of week".into())),
+            }
+        }
+    }
+}
+
+/// The fields after the time as numbers, each finite (field numbers from 1,
+/// the time's two included).
+fn numbers(rest: &[&str], err: &dyn Fn(String) -> LogError) -> Result<Vec<f64>, LogError> {
+    let mut v = Vec::with_capacity(rest.len());
+    for (i, f) in rest.iter().enumerate() {
+        let x: f64 = f
+            .parse()
+            .map_err(|_| err(format!("field {}: `{f}` is not a number", i + 3)))?;
+        if !x.is_finite() {
+            return Err(err(format!("field {}: {x} is not finite", i + 3)));
+        }
+        v.push(x);
+    }
+    Ok(v)
 }
 
 impl<R: BufRead> Iterator for PosReader<R> {

@@ -16,6 +16,31 @@ fn positive(x: f64) -> bool {
     x > 0.0
 }
 
+/// The gain `K = P_xz (S_z S_zᵀ)⁻¹` and the normalised innovation squared
+/// of `nu`, by triangular solves with the innovation covariance's factor
+/// `S_z`.
+fn gain<const D: usize, const M: usize>(
+    sz: &SMatrix<f64, M, M>,
+    pxz: &SMatrix<f64, D, M>,
+    nu: &SVector<f64, M>,
+    step: u64,
+) -> Result<(SMatrix<f64, D, M>, f64), FilterError> {
+    let not_pd = FilterError::NotPositiveDefinite {
+        stage: Stage::Update,
+        step,
+        what: "innovation covariance",
+    };
+    if (0..M).any(|i| !positive(sz[(i, i)])) {
+        return Err(not_pd);
+    }
+    let y = sz
+        .solve_lower_triangular(&pxz.transpose())
+        .ok_or(not_pd.clone())?;
+    let kt = sz.tr_solve_lower_triangular(&y).ok_or(not_pd.clone())?;
+    let w = sz.solve_lower_triangular(nu).ok_or(not_pd)?;
+    Ok((kt.transpose(), w.norm_squared()))
+}
+
 /// A square-root UKF: it carries the lower-triangular factor `S` of the
 /// covariance (`P = S Sᵀ`) instead of `P`, so `P` stays positive
 /// semi-definite by construction and no Cholesky factorisation of `P` is
@@ -211,36 +236,7 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
             step,
             what: "process noise (it must be positive semi-definite)",
         })?;
-        // The compound matrix A = [√W_c,i eᵢ (W_c,i ≥ 0) | S_Q] (D rows),
-        // stored transposed: one row of Aᵀ per column of A.
-        let cols = self.set.cov_weights().iter().filter(|w| **w >= 0.0).count() + D;
-        let bt = &mut self.abuf[..cols * D];
-        let mut row = 0;
-        for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
-            if *w >= 0.0 {
-                let e = xm.local(pt) * w.sqrt();
-                for (j, v) in e.iter().enumerate() {
-                    bt[j * cols + row] = *v;
-                }
-                row += 1;
-            }
-        }
-        for k in 0..D {
-            for j in 0..D {
-                bt[j * cols + row] = sq[(j, k)];
-            }
-            row += 1;
-        }
-        let mut s = tria::<D>(bt, cols);
-        for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
-            if *w < 0.0 && !rank_one(&mut s, &(xm.local(pt) * (-w).sqrt()), true) {
-                return Err(FilterError::NotPositiveDefinite {
-                    stage,
-                    step,
-                    what: "predicted covariance (downdate for a negative weight)",
-                });
-            }
-        }
+        let s = self.predicted_factor(&xm, &sq, step)?;
         check_finite(&s, stage, step, "predicted covariance factor")?;
         if !xm.is_finite() {
             return Err(FilterError::NonFinite {
@@ -271,6 +267,45 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
         self.step = step;
         self.diag.predicts += 1;
         Ok(phi)
+    }
+
+    /// The predicted covariance's factor: the triangular factor of the
+    /// compound matrix of the weighted deviations of the propagated sigma
+    /// points about `xm` and the process noise's factor `sq`, downdated for
+    /// each negative weight.
+    fn predicted_factor(&mut self, xm: &X, sq: &Cov<D>, step: u64) -> Result<Cov<D>, FilterError> {
+        let stage = Stage::Predict;
+        // The compound matrix A = [√W_c,i eᵢ (W_c,i ≥ 0) | S_Q] (D rows),
+        // stored transposed: one row of Aᵀ per column of A.
+        let cols = self.set.cov_weights().iter().filter(|w| **w >= 0.0).count() + D;
+        let bt = &mut self.abuf[..cols * D];
+        let mut row = 0;
+        for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
+            if *w >= 0.0 {
+                let e = xm.local(pt) * w.sqrt();
+                for (j, v) in e.iter().enumerate() {
+                    bt[j * cols + row] = *v;
+                }
+                row += 1;
+            }
+        }
+        for k in 0..D {
+            for j in 0..D {
+                bt[j * cols + row] = sq[(j, k)];
+            }
+            row += 1;
+        }
+        let mut s = tria::<D>(bt, cols);
+        for (pt, w) in self.points.iter().zip(self.set.cov_weights()) {
+            if *w < 0.0 && !rank_one(&mut s, &(xm.local(pt) * (-w).sqrt()), true) {
+                return Err(FilterError::NotPositiveDefinite {
+                    stage,
+                    step,
+                    what: "predicted covariance (downdate for a negative weight)",
+                });
+            }
+        }
+        Ok(s)
     }
 
     /// The measurement update. On error the estimate is unchanged.
@@ -327,21 +362,7 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
         check_finite(&zhat, stage, step, "predicted measurement")?;
         check_finite(&sz, stage, step, "innovation covariance factor")?;
         let nu = z - zhat;
-        let not_pd = FilterError::NotPositiveDefinite {
-            stage,
-            step,
-            what: "innovation covariance",
-        };
-        if (0..M).any(|i| !positive(sz[(i, i)])) {
-            return Err(not_pd);
-        }
-        let y = sz
-            .solve_lower_triangular(&pxz.transpose())
-            .ok_or(not_pd.clone())?;
-        let kt = sz.tr_solve_lower_triangular(&y).ok_or(not_pd.clone())?;
-        let k = kt.transpose();
-        let w = sz.solve_lower_triangular(&nu).ok_or(not_pd)?;
-        let nis = w.norm_squared();
+        let (k, nis) = gain(&sz, &pxz, &nu, step)?;
         let innovation = Innovation {
             residual: nu,
             covariance: sz * sz.transpose(),

@@ -368,7 +368,6 @@ pub fn run_shard(
     let set = settings(sc, opts)?;
     let groups = set.runs.div_ceil(GROUP);
     let count = shard.groups_of(groups);
-    let nrows = rows(sc);
     let header = Header {
         format: FORMAT.into(),
         version: env!("CARGO_PKG_VERSION").into(),
@@ -378,7 +377,7 @@ pub fn run_shard(
         shard: shard.index,
         shards: shard.count,
         groups,
-        rows: nrows as u64,
+        rows: rows(sc) as u64,
         warnings: sc.warnings().to_vec(),
     };
     let (cp, _lock) = prepare(dir, &header, scenario_toml)?;
@@ -413,19 +412,7 @@ pub fn run_shard(
         skip: cp.groups_done,
         count: end,
     };
-    let mut out = Appender {
-        writer: BufWriter::new(file),
-        data,
-        cp_path: dir.join("checkpoint.json"),
-        implementation: implementation(sc, opts.isa),
-        wall_before: cp.filter_wall_s,
-        started: Instant::now(),
-        done: resumed_from,
-        bytes: cp.bytes,
-        last_save: Instant::now(),
-        buf: Vec::new(),
-        cp,
-    };
+    let mut out = Appender::new(file, data, dir, implementation(sc, opts.isa), cp);
     let result = {
         let threads = set.threads;
         let mut consume = |g: u64, s: GroupSums| out.append(g, &s, threads);
@@ -464,6 +451,30 @@ struct Appender {
 }
 
 impl Appender {
+    /// An appender to `groups.bin` (open as `file`, at path `data`) of the
+    /// shard in `dir`, continuing from its checkpoint `cp`.
+    fn new(
+        file: File,
+        data: std::path::PathBuf,
+        dir: &Path,
+        implementation: String,
+        cp: Checkpoint,
+    ) -> Self {
+        Self {
+            writer: BufWriter::new(file),
+            data,
+            cp_path: dir.join("checkpoint.json"),
+            implementation,
+            wall_before: cp.filter_wall_s,
+            started: Instant::now(),
+            done: cp.groups_done,
+            bytes: cp.bytes,
+            last_save: Instant::now(),
+            buf: Vec::new(),
+            cp,
+        }
+    }
+
     /// Writes group `g`'s record, checkpointing when a second has passed.
     fn append(&mut self, g: u64, s: &GroupSums, threads: usize) -> Result<(), RunError> {
         encode(g, s, &mut self.buf);
