@@ -938,3 +938,102 @@ fn an_in_motion_start_is_consistent_with_every_sensor_error() {
     let (dr, dp) = (s.start.roll_deg - roll, s.start.pitch_deg - pitch);
     assert!(dr.abs() < 1.0 && dp.abs() < 1.0, "{dr} {dp}");
 }
+
+/// `gnss.csv` with each epoch's velocity replaced by the epoch before's
+/// (noise and all): a receiver whose velocity refers to 1/rate_hz s before
+/// its epoch.
+fn delay_velocity_one_epoch(gnss: &str) -> String {
+    let mut lines = gnss.lines();
+    let header = lines.next().unwrap();
+    let names: Vec<&str> = header.split(',').collect();
+    let cols: Vec<usize> = ["vn_mps", "ve_mps", "vd_mps"]
+        .iter()
+        .map(|c| names.iter().position(|n| n == c).unwrap())
+        .collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let mut out = vec![header.to_owned()];
+    for (k, row) in rows.iter().enumerate() {
+        let mut r = row.clone();
+        for &c in &cols {
+            r[c] = rows[k.saturating_sub(1)][c];
+        }
+        out.push(r.join(","));
+    }
+    out.join("\n") + "\n"
+}
+
+#[test]
+fn a_late_gnss_velocity_is_consistent_only_with_its_latency_declared() {
+    // The simulated drive's GNSS velocity delayed by one epoch (0.25 s at
+    // 4 Hz): while the car accelerates (1.5 m/s²) or turns (15 °/s at up to
+    // 12 m/s) it is 0.4–0.8 m/s off the velocity at its epoch, against a σ
+    // of 3 cm/s. Declared (`gnss.velocity_latency_s = 0.25`), the filter
+    // compares it with its own velocity 0.25 s back and is as consistent
+    // as on the on-time log; undeclared, its velocity NIS explodes and the
+    // gate refuses the epochs that carry the motion. The standing start
+    // must end where the late velocity last says the car stood, less the
+    // latency: started at the epoch itself, the filter began 0.25 s into
+    // the pull-away with a zero velocity 0.375 m/s off and a standing σ,
+    // and the gate refused the next six velocity epochs (velocity NIS 4.48).
+    let dir = temp("latency");
+    simulate_into(&dir.0);
+    let gnss = std::fs::read_to_string(dir.0.join("gnss.csv")).unwrap();
+    let late = delay_velocity_one_epoch(&gnss);
+    assert_ne!(late, gnss);
+    std::fs::write(dir.0.join("gnss_late.csv"), late).unwrap();
+    let on_time = run(&dir.0, &aided_text("ekf", "")).unwrap().summary;
+    let with = |latency: f64| {
+        let text = aided_text("ekf", "")
+            .replace("gnss = \"gnss.csv\"", "gnss = \"gnss_late.csv\"")
+            .replace(
+                "[gnss]\n",
+                &format!("[gnss]\nvelocity_latency_s = {latency}\n"),
+            );
+        assert!(text.contains("gnss_late.csv") && text.contains("velocity_latency_s"));
+        run(&dir.0, &text).unwrap().summary
+    };
+    let (declared, undeclared) = (with(0.25), with(0.0));
+    for (what, s) in [
+        ("on time", &on_time),
+        ("declared", &declared),
+        ("undeclared", &undeclared),
+    ] {
+        let x = s.scores.as_ref().unwrap();
+        eprintln!(
+            "{what}: velocity NIS {:.2} ({} used, {} rejected), position NIS {:.2}, \
+             outage-end median {:.3} m, max {:.3} m, inside 3σ {:.3}",
+            s.nis.velocity_mean,
+            s.counts.velocity_used,
+            s.counts.velocity_rejected,
+            s.nis.position_mean,
+            x.end_h_median_m,
+            x.end_h_max_m,
+            x.inside_3sigma
+        );
+    }
+    // Declared: consistent as in a_simulated_drive_closes_the_loop_consistently,
+    // and nothing refused.
+    assert!(
+        (2.25..3.75).contains(&declared.nis.velocity_mean),
+        "{}",
+        declared.nis.velocity_mean
+    );
+    assert_eq!(declared.counts.velocity_rejected, 0);
+    let (d, o) = (
+        declared.scores.as_ref().unwrap(),
+        on_time.scores.as_ref().unwrap(),
+    );
+    assert!(d.inside_3sigma > 0.9, "{}", d.inside_3sigma);
+    assert!(
+        d.end_h_max_m < 1.5 * o.end_h_max_m,
+        "{} vs {}",
+        d.end_h_max_m,
+        o.end_h_max_m
+    );
+    // Undeclared: the manoeuvres' epochs fail the gate.
+    assert!(
+        undeclared.counts.velocity_rejected >= 20,
+        "{}",
+        undeclared.counts.velocity_rejected
+    );
+}

@@ -155,6 +155,15 @@ fn standing_start(
     {
         end += 1;
     }
+    // An epoch's velocity refers to gnss.velocity_latency_s before it: the
+    // last still one says the vehicle stood until its time less the
+    // latency, and it may have moved off after that. The standing ends at
+    // the last epoch by then (a millisecond's tolerance for the times'
+    // rounding).
+    let known = epochs[end].t - earth.aiding.velocity_latency_s + 1e-3;
+    while end > first && epochs[end].t > known {
+        end -= 1;
+    }
     let static_s = epochs[end].t - imu_first.max(0.0);
     if static_s < MIN_STATIC_S {
         return Err(format!(
