@@ -61,6 +61,7 @@ mod runner;
 mod sampler;
 mod smooth;
 mod start;
+mod tally;
 
 use sins_strapdown::paper::FilterKind;
 use sins_ukf::rts::Rts;
