@@ -4,11 +4,12 @@
 //! |---|---|
 //! | [`state`] | the navigation state with the IMU's estimated errors, and the error state (15 or 21 components) as a `sins_ukf::Manifold` whose retraction is the closed-loop feedback |
 //! | [`process`] | the IMU as the control input: the mechanization of compensated increments, its linearisation `Φ`, the process noise from the IMU's noise and bias processes |
-//! | [`constraints`] | a land vehicle's non-holonomic constraint, zero velocity, zero angular rate |
+//! | [`constraints`] | a land vehicle's non-holonomic constraint, an odometer's forward speed, zero velocity, zero angular rate |
 //! | [`detect`] | a stationarity detector on the IMU (the specific force's spread and the rate's rms over a window) |
 //! | [`gnss`] | GNSS position and velocity at the antenna through the lever arm |
 //! | [`init`] | levelling, gyro biases at rest, heading from the GNSS course |
 //! | [`navigator`] | a filter with its process, GNSS updates and counts: one call per IMU interval, one per GNSS epoch |
+//! | [`odometer`] | an odometer's scale factor, a one-state Kalman filter beside the navigation filter (calibrated against its forward speed while GNSS fixes come in) |
 //! | [`outage`] | outage schedules |
 //!
 //! The filters are those of `sins-ukf` on these models, through its
@@ -33,6 +34,7 @@ pub mod detect;
 pub mod gnss;
 pub mod init;
 pub mod navigator;
+pub mod odometer;
 pub mod outage;
 pub mod process;
 pub mod state;

@@ -649,21 +649,12 @@ fn a_fine_alignment_runs_the_filter_with_zero_velocity_over_the_standing() {
     );
 }
 
-#[test]
-fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
-    // SIM's files with an odo_mps column: the truth's forward speed (the
-    // IMU is at the vehicle point; the truth has a row per IMU sample) plus
-    // 5 cm/s of noise.
-    let dir = temp("odo");
-    // The filter's 15 states model every error of this IMU (no scale factors).
-    let base = SIM.replace(
-        "errors = \"all\"",
-        "errors = \"all\"\ngyro = { scale_factor_sigma_pct = 0.0 }\naccel = { scale_factor_sigma_pct = 0.0 }",
-    );
-    assert_ne!(base, SIM);
-    simulate_from(&dir.0, &base);
-    let imu = std::fs::read_to_string(dir.0.join("imu.csv")).unwrap();
-    let truth = std::fs::read_to_string(dir.0.join("truth.csv")).unwrap();
+/// Adds an `odo_mps` column to `dir`'s imu.csv: the truth's forward speed
+/// (the IMU is at the vehicle point; the truth has a row per IMU sample)
+/// times `1 + scale`, plus 5 cm/s of noise.
+fn add_odometer(dir: &Path, scale: f64) {
+    let imu = std::fs::read_to_string(dir.join("imu.csv")).unwrap();
+    let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
     let th: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
     let col = |n: &str| th.iter().position(|h| *h == n).unwrap();
     let (vn, ve, vd, r, p, y) = (
@@ -707,9 +698,25 @@ fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
             t[y].to_radians(),
         );
         let vb = att.inverse() * nalgebra::Vector3::new(t[vn], t[ve], t[vd]);
-        out.push_str(&format!("{line},{}\n", vb.x + noise()));
+        out.push_str(&format!("{line},{}\n", (1.0 + scale) * vb.x + noise()));
     }
-    std::fs::write(dir.0.join("imu.csv"), out).unwrap();
+    std::fs::write(dir.join("imu.csv"), out).unwrap();
+}
+
+#[test]
+fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
+    // SIM's files with an odo_mps column: the truth's forward speed (the
+    // IMU is at the vehicle point; the truth has a row per IMU sample) plus
+    // 5 cm/s of noise.
+    let dir = temp("odo");
+    // The filter's 15 states model every error of this IMU (no scale factors).
+    let base = SIM.replace(
+        "errors = \"all\"",
+        "errors = \"all\"\ngyro = { scale_factor_sigma_pct = 0.0 }\naccel = { scale_factor_sigma_pct = 0.0 }",
+    );
+    assert_ne!(base, SIM);
+    simulate_from(&dir.0, &base);
+    add_odometer(&dir.0, 0.0);
     let without = run(&dir.0, &aided_text_from(&base, "ekf", "")).unwrap();
     let with = run(
         &dir.0,
@@ -760,6 +767,93 @@ fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
         r.warnings.iter().any(|w| w.contains("no odo_mps column")),
         "{:?}",
         r.warnings
+    );
+}
+
+#[test]
+fn an_odometer_with_a_tyre_scale_error_is_calibrated_while_the_fixes_come_in() {
+    // The same drive, the odometer reading 3 % fast (a tyre's radius
+    // error). Taken as it is, it is 0.1–0.5 m/s off against a σ of 5 cm/s:
+    // the gate refuses it while moving and it does little for the outages.
+    // With its scale estimated beside the filter (prior σ 5 %), the
+    // readings calibrate the scale while the fixes come in, the estimate
+    // lands within its σ's band of 3 %, and as a speed update in the
+    // outages the odometer does nearly what an exact one does (median
+    // 0.22 m against 0.17 m: the exact one is also an update while the
+    // fixes come in).
+    let dir = temp("odo-scale");
+    let base = SIM.replace(
+        "errors = \"all\"",
+        "errors = \"all\"\ngyro = { scale_factor_sigma_pct = 0.0 }\naccel = { scale_factor_sigma_pct = 0.0 }",
+    );
+    simulate_from(&dir.0, &base);
+    add_odometer(&dir.0, 0.03);
+    let odo = "[constraints]\nodometer = true\nodometer_sigma_mps = 0.05\n";
+    let none = run(&dir.0, &aided_text_from(&base, "ekf", ""))
+        .unwrap()
+        .summary;
+    let plain = run(&dir.0, &aided_text_from(&base, "ekf", odo))
+        .unwrap()
+        .summary;
+    let scaled = run(
+        &dir.0,
+        &aided_text_from(
+            &base,
+            "ekf",
+            &format!("{odo}odometer_scale_sigma_pct = 5.0\n"),
+        ),
+    )
+    .unwrap()
+    .summary;
+    let k = scaled.odometer_scale.expect("estimated");
+    let score = |s: &sins_experiment::realdata::aided::AidedSummary| {
+        let x = s.scores.as_ref().unwrap();
+        (x.end_h_median_m, x.end_h_max_m, x.inside_3sigma)
+    };
+    let (n, p, q) = (score(&none), score(&plain), score(&scaled));
+    eprintln!(
+        "odometer 3 % fast: none {n:?}, as read {p:?} ({} used, {} rejected), scaled {q:?} \
+         ({} used, {} rejected; k = {:.3} ± {:.3} % from {} calibrations, {} refused)",
+        plain.counts.odometer_used,
+        plain.counts.odometer_rejected,
+        scaled.counts.odometer_used,
+        scaled.counts.odometer_rejected,
+        k.scale_pct,
+        k.sigma_pct,
+        k.calibrations,
+        k.refused
+    );
+    assert!(none.odometer_scale.is_none() && plain.odometer_scale.is_none());
+    // The estimate: within 3σ of the truth, and σ well under the prior.
+    assert!((k.scale_pct - 3.0).abs() < 3.0 * k.sigma_pct, "{k:?}");
+    assert!(k.sigma_pct < 0.1, "{k:?}");
+    assert!(k.calibrations > 500, "{k:?}");
+    // As read, the gate refuses most of the moving readings.
+    assert!(
+        plain.counts.odometer_rejected > plain.counts.odometer_used / 2,
+        "{:?}",
+        plain.counts
+    );
+    // Scaled: the outages' median end error at most half the filter's
+    // without an odometer, as with the exact odometer of the test above,
+    // and the filter consistent.
+    assert!(q.0 < 0.5 * n.0, "{q:?} vs {n:?}");
+    assert!(q.1 < n.1, "{q:?} vs {n:?}");
+    assert!(q.2 > 0.95, "{q:?}");
+    assert!(scaled.counts.odometer_used > 400 && scaled.counts.odometer_rejected < 10);
+    // A negative σ is an error naming the key.
+    let e = run(
+        &dir.0,
+        &aided_text_from(
+            &base,
+            "ekf",
+            &format!("{odo}odometer_scale_sigma_pct = -1.0\n"),
+        ),
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("constraints.odometer_scale_sigma_pct") && e.contains("[0, 50]"),
+        "{e}"
     );
 }
 

@@ -112,6 +112,9 @@ pub struct Constraints {
     /// IMU → the odometer's point, body axes, m (`nhc_lever_m`: the NHC's
     /// point).
     pub odometer_lever: Vector3<f64>,
+    /// The odometer's scale factor, estimated beside the filter: its 1σ at
+    /// the start, a fraction (`None`: readings taken as they are).
+    pub odometer_scale: Option<f64>,
 }
 
 /// The stationarity detector's settings (SI).

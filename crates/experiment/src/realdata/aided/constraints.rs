@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use sins_aided::constraints::{NonHolonomic, Odometer, ZeroRate, ZeroVelocity};
 use sins_aided::detect::StillDetector;
 use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState};
+
 use sins_strapdown::mechanization::wgs84::Increment;
 use sins_ukf::{Filter, Manifold, Measurement, Process, Update};
 
@@ -164,12 +165,27 @@ where
         if (t_k * rate).floor() <= ((t_k - inc.dt) * rate).floor() {
             return Ok(());
         }
-        let m = Odometer {
+        let mut m = Odometer {
             lever: self.earth.constraints.odometer_lever,
             raw_rate: self.nav.last_rate(),
             speed,
             sigma,
         };
+        if let Some(scale) = &mut self.odo_scale {
+            if t_k - self.last_fix < GATE_RECOVERY_S {
+                // Fixes coming in: the reading calibrates the scale against
+                // the filter's forward speed of the point, and is not also
+                // an update (used once).
+                let x = self.nav.state();
+                let probe = Odometer { speed: 0.0, ..m };
+                let u = Measurement::<InsState, D, 1>::predict(&probe, x)[0];
+                let var_u = Measurement::<InsState, D, 1>::jacobian(&probe, x)
+                    .map_or(0.0, |h| (h * self.nav.covariance() * h.transpose())[(0, 0)]);
+                scale.observe(t_k, speed, sigma, u, var_u, self.gate1);
+                return Ok(());
+            }
+            (m.speed, m.sigma) = scale.corrected(speed, sigma);
+        }
         let u = self
             .nav
             .constrain(&m, self.gate1)

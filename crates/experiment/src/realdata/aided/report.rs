@@ -62,6 +62,9 @@ pub struct AidedSummary {
     pub counts: CountSummary,
     /// The stationarity detector, with ZUPT or ZARU on.
     pub still: Option<StillSummary>,
+    /// The odometer's scale factor, when estimated
+    /// (`constraints.odometer_scale_sigma_pct` > 0).
+    pub odometer_scale: Option<OdometerScaleSummary>,
     /// Innovation statistics.
     pub nis: NisSummary,
     /// Whether `nav.csv`, `states.csv` and the scores are those of the
@@ -77,6 +80,20 @@ pub struct AidedSummary {
     pub forward_scores: Option<Scores>,
     /// Wall time of the run (reading the logs, filtering, scoring), s.
     pub wall_s: f64,
+}
+
+/// The odometer's scale factor `k` (`reading = (1 + k) × speed`) at the
+/// end of the run.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct OdometerScaleSummary {
+    /// `k`, %.
+    pub scale_pct: f64,
+    /// Its 1σ, %.
+    pub sigma_pct: f64,
+    /// Readings that calibrated it (GNSS fixes coming in).
+    pub calibrations: u64,
+    /// Readings its gate (1 dof) refused.
+    pub refused: u64,
 }
 
 /// How the filter started.

@@ -13,8 +13,8 @@ use super::input;
 use super::inputs::{self, Clock, Epoch};
 use super::motion;
 use super::report::{
-    AidedRun, AidedSummary, CountSummary, EpochError, EpochResult, StartSummary, StillSummary,
-    score,
+    AidedRun, AidedSummary, CountSummary, EpochError, EpochResult, OdometerScaleSummary,
+    StartSummary, StillSummary, score,
 };
 use super::runner::{Runner, Standing};
 use super::sampler::{self, Sampler};
@@ -208,6 +208,12 @@ fn assemble<F, const D: usize>(
             vetoed_s: s.vetoed_s,
             zaru_sigma_dps: s.zaru_sigma.to_degrees(),
             periods_s: s.periods.iter().map(|(a, b)| [*a, *b]).collect(),
+        }),
+        odometer_scale: r.odo_scale.map(|s| OdometerScaleSummary {
+            scale_pct: 100.0 * s.scale(),
+            sigma_pct: 100.0 * s.sigma(),
+            calibrations: s.counts().0,
+            refused: s.counts().1,
         }),
         nis: nis_summary(&r.pos_nis, &r.vel_nis),
         smoothed: done.smoothed.is_some(),

@@ -4,6 +4,7 @@
 use nalgebra::{Matrix2, Vector3};
 use sins_aided::constraints::{NonHolonomic, Odometer, ZeroRate, ZeroVelocity};
 use sins_aided::init::{horizontal_earth_rate, reset_heading};
+use sins_aided::odometer::OdometerScale;
 use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState, Navigator};
 use sins_logs::csv::CsvText;
 use sins_logs::gnss::Quality;
@@ -60,8 +61,10 @@ pub(super) struct Standing {
 /// (test `a_long_outage_keeps_its_nhc`). With the fixes coming in, the
 /// filter is where they say, and rejections mean the constraint does not
 /// hold (a wrong mount or lever arm, a skid): the gate keeps its word.
-/// ZUPT, ZARU and the odometer (no scale-factor state: a tyre's scale
-/// error is what its gate refuses) keep the plain gate.
+/// ZUPT, ZARU and the odometer (no scale-factor state in the filter: a
+/// tyre's scale error is what its gate refuses, unless the scale is
+/// estimated beside it, `constraints.odometer_scale_sigma_pct`) keep the
+/// plain gate.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Recovery {
     /// When the updates began to be rejected.
@@ -133,8 +136,14 @@ pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) fine: (u64, u64),
     /// Odometer updates (applied, rejected) and their gate (1 dof).
     pub(super) odo: (u64, u64),
+    /// The odometer's scale factor, when estimated.
+    pub(super) odo_scale: Option<OdometerScale>,
     pub(super) gate1: f64,
 }
+
+/// The random walk of the odometer's scale factor, per second (its σ grows
+/// by 0.6 % in an hour without calibration: tyres warming, pressure).
+pub(super) const ODOMETER_SCALE_WALK: f64 = 1e-8;
 
 pub(super) fn fail(e: &FilterError, t: f64) -> LogRunError {
     input(format!("the filter failed at t = {t:.3} s: {e}"))
@@ -166,6 +175,10 @@ where
         dt: f64,
     ) -> Self {
         let gate = |dof: f64| chi2_quantile_exact(earth.aiding.gate_probability, dof);
+        let odo_scale = earth
+            .constraints
+            .odometer_scale
+            .map(|sigma| OdometerScale::new(sigma, ODOMETER_SCALE_WALK, nav.time()));
         Self {
             earth,
             epochs,
@@ -199,6 +212,7 @@ where
             still: still_state(earth, af, dt),
             fine: (0, 0),
             odo: (0, 0),
+            odo_scale,
             gate1: gate(1.0),
         }
     }

@@ -238,6 +238,9 @@ pub struct ConstraintSpec {
     pub odometer_rate_hz: f64,
     /// Their 1σ, m/s.
     pub odometer_sigma_mps: f64,
+    /// The 1σ of the odometer's scale factor at the start, % (0: no scale
+    /// estimated, the readings taken as they are).
+    pub odometer_scale_sigma_pct: f64,
 }
 
 /// Rows of a raw IMU CSV that repeat the previous one.

@@ -162,6 +162,8 @@ pub(super) fn constraints(spec: &ScenarioSpec, p: &mut Problems) -> Constraints 
             .odometer
             .then_some((c.odometer_rate_hz, c.odometer_sigma_mps)),
         odometer_lever: Vector3::from(c.nhc_lever_m),
+        odometer_scale: (c.odometer && c.odometer_scale_sigma_pct > 0.0)
+            .then_some(c.odometer_scale_sigma_pct / 100.0),
         zaru: c.zaru.then(|| c.zaru_sigma_dps.to_radians()),
         still: Still {
             window_s: c.still_window_s,
@@ -229,6 +231,11 @@ fn check_odometer(c: &ConstraintSpec, p: &mut Problems) {
                 p.push(k, format!("must be > 0, got {v}"));
             }
         }
+    }
+    let k = "constraints.odometer_scale_sigma_pct";
+    let s = c.odometer_scale_sigma_pct;
+    if p.finite(k, &[s]) && !(0.0..=50.0).contains(&s) {
+        p.push(k, format!("must be in [0, 50] %, got {s}"));
     }
 }
 
