@@ -119,9 +119,9 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// The blocks of `F` that the navigation frame's kinematics make (position
-/// `r`, velocity `v`, attitude error `ψ`): `F_rr, F_rv = I, F_vr, F_vv,
-/// F_ψr, F_ψv`, from the position (through `site`, at height `h`) and the
-/// NED velocity.
+/// `r`, velocity `v`, attitude error `ψ`): `F_rr, F_vr, F_vv, F_ψr, F_ψv`,
+/// from the position (through `site`, at height `h`) and the NED velocity
+/// (`F_rv = I` the caller puts in).
 struct NavBlocks {
     rr: Matrix3<f64>,
     vr: Matrix3<f64>,

@@ -12,7 +12,7 @@ use sins_strapdown::mechanization::wgs84::Increment;
 use sins_ukf::{Filter, Manifold, Measurement, Process, Update};
 
 use super::GATE_RECOVERY_S;
-use super::runner::{Recovery, Runner, fail};
+use super::runner::{ODOMETER_COAST_S, Recovery, Runner, fail};
 use super::smooth::Smoothing;
 use crate::realdata::LogRunError;
 use crate::scenario::{AidedFilter, EarthSettings};
@@ -171,20 +171,27 @@ where
             speed,
             sigma,
         };
+        self.odo_readings += 1;
         if let Some(scale) = &mut self.odo_scale {
-            if t_k - self.last_fix < GATE_RECOVERY_S {
-                // Fixes coming in: the reading calibrates the scale against
-                // the filter's forward speed of the point, and is not also
-                // an update (used once).
-                let x = self.nav.state();
-                let probe = Odometer { speed: 0.0, ..m };
-                let u = Measurement::<InsState, D, 1>::predict(&probe, x)[0];
-                let var_u = Measurement::<InsState, D, 1>::jacobian(&probe, x)
-                    .map_or(0.0, |h| (h * self.nav.covariance() * h.transpose())[(0, 0)]);
-                scale.observe(t_k, speed, sigma, u, var_u, self.gate1);
+            if t_k - self.last_fix < ODOMETER_COAST_S {
+                // Fixes coming in: the first reading after each GNSS update
+                // calibrates the scale against the filter's forward speed
+                // of the point; no reading is also an update (used once).
+                if self.last_fix > self.odo_calibrated_fix {
+                    self.odo_calibrated_fix = self.last_fix;
+                    let x = self.nav.state();
+                    let probe = Odometer { speed: 0.0, ..m };
+                    let u = Measurement::<InsState, D, 1>::predict(&probe, x)[0];
+                    let var_u = Measurement::<InsState, D, 1>::jacobian(&probe, x)
+                        .map_or(0.0, |h| (h * self.nav.covariance() * h.transpose())[(0, 0)]);
+                    scale.observe(t_k, speed, sigma, u, var_u, self.gate1);
+                }
                 return Ok(());
             }
-            (m.speed, m.sigma) = scale.corrected(speed, sigma);
+            match scale.corrected(t_k, speed, sigma) {
+                Some(c) => (m.speed, m.sigma) = c,
+                None => return Ok(()),
+            }
         }
         let u = self
             .nav

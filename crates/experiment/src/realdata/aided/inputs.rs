@@ -184,6 +184,17 @@ pub(super) fn clock(
     Ok((Clock { gps0, sow0 }, shift))
 }
 
+/// How long before epoch `k` its horizontal speed refers to, s: the log's
+/// velocity is `gnss.velocity_latency_s` old, one from the positions the
+/// mean over the interval before (half of it).
+pub(super) fn velocity_age(earth: &EarthSettings, epochs: &[Epoch], k: usize) -> f64 {
+    if epochs[k].rec.vel.is_some() || k == 0 {
+        earth.aiding.velocity_latency_s
+    } else {
+        0.5 * (epochs[k].t - epochs[k - 1].t)
+    }
+}
+
 /// The epochs with relative times, outages, speeds and courses.
 pub(super) fn epochs(g: &GnssLog, windows: &[(f64, f64)]) -> Vec<Epoch> {
     let g0 = g.records[0].t;

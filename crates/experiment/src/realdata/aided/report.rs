@@ -94,6 +94,9 @@ pub struct OdometerScaleSummary {
     pub calibrations: u64,
     /// Readings its gate (1 dof) refused.
     pub refused: u64,
+    /// Coasting readings that were not updates: the scale not yet known
+    /// well enough (its share of the error above the reading's own σ).
+    pub waited: u64,
 }
 
 /// How the filter started.

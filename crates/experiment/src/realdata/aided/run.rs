@@ -214,6 +214,7 @@ fn assemble<F, const D: usize>(
             sigma_pct: 100.0 * s.sigma(),
             calibrations: s.counts().0,
             refused: s.counts().1,
+            waited: s.waited(),
         }),
         nis: nis_summary(&r.pos_nis, &r.vel_nis),
         smoothed: done.smoothed.is_some(),
@@ -376,7 +377,7 @@ fn end_warnings<F, const D: usize>(
             sampler.gaps.0, sampler.gaps.1
         ));
     }
-    if earth.constraints.odometer.is_some() && r.odo == (0, 0) {
+    if earth.constraints.odometer.is_some() && r.odo_readings == 0 {
         warnings.push(format!(
             "constraints.odometer is on but the IMU log ({}) has no {} column: no odometer update \
              was made",

@@ -14,7 +14,7 @@ use sins_ukf::consistency::chi2_quantile_exact;
 use sins_ukf::{Filter, FilterError, Manifold, Measurement, Process, Update};
 
 use super::constraints::{NhcState, StillState, still_state};
-use super::inputs::{Clock, Epoch, TruthCursor, position_cov, velocity_cov};
+use super::inputs::{self, Clock, Epoch, TruthCursor, position_cov, velocity_cov};
 use super::output::{Out, STATE_COLUMNS, UPDATE_COLUMNS, nis_of};
 use super::report::EpochResult;
 use super::smooth::Smoothing;
@@ -138,12 +138,22 @@ pub(super) struct Runner<'a, F, const D: usize> {
     pub(super) odo: (u64, u64),
     /// The odometer's scale factor, when estimated.
     pub(super) odo_scale: Option<OdometerScale>,
+    /// The fix (its time) the scale was last calibrated after.
+    pub(super) odo_calibrated_fix: f64,
+    /// Odometer readings seen at the odometer's rate.
+    pub(super) odo_readings: u64,
     pub(super) gate1: f64,
 }
 
 /// The random walk of the odometer's scale factor, per second (its σ grows
 /// by 0.6 % in an hour without calibration: tyres warming, pressure).
 pub(super) const ODOMETER_SCALE_WALK: f64 = 1e-8;
+
+/// With the odometer's scale estimated, the filter coasts — and the
+/// readings are updates rather than calibrations — once no GNSS update has
+/// been applied for this long, s (as for NHC's gate recovery). With GNSS
+/// at 1 Hz or slower the odometer then only calibrates between the fixes.
+pub(super) const ODOMETER_COAST_S: f64 = 1.0;
 
 pub(super) fn fail(e: &FilterError, t: f64) -> LogRunError {
     input(format!("the filter failed at t = {t:.3} s: {e}"))
@@ -213,6 +223,8 @@ where
             fine: (0, 0),
             odo: (0, 0),
             odo_scale,
+            odo_calibrated_fix: f64::NEG_INFINITY,
+            odo_readings: 0,
             gate1: gate(1.0),
         }
     }
@@ -238,7 +250,7 @@ where
             {
                 st.last_fast = e.t;
             }
-            self.heading(&e)?;
+            self.heading(k)?;
             (pos, vel, used) = self.gnss(&e)?;
         }
         let clock = self.out.clock;
@@ -260,15 +272,21 @@ where
         Ok(used)
     }
 
-    /// The heading from the GNSS course, once the speed allows.
-    pub(super) fn heading(&mut self, e: &Epoch) -> Result<(), LogRunError> {
+    /// The heading from the GNSS course, once the speed allows. The course
+    /// is that of the velocity, which refers to a time before the epoch
+    /// ([`inputs::velocity_age`]): the vehicle's turn since, at the last
+    /// IMU interval's yaw rate, is added.
+    pub(super) fn heading(&mut self, k: usize) -> Result<(), LogRunError> {
+        let e = self.epochs[k];
         let s = &self.earth.start_mode;
         if self.yaw_known || e.speed < s.yaw_speed_mps {
             return Ok(());
         }
         let sigma = (e.speed_sigma / e.speed).hypot(s.course_sigma);
+        let age = inputs::velocity_age(self.earth, self.epochs, k);
+        let yaw = e.course + self.nav.last_rate().z * age;
         let (mut x, p, _) =
-            reset_heading::<D>(self.nav.state(), &self.nav.covariance(), e.course, sigma);
+            reset_heading::<D>(self.nav.state(), &self.nav.covariance(), yaw, sigma);
         if let Some(s) = self.standing.take() {
             // The standing period's heading, taken as 0: the course less the
             // vehicle's yaw since (not `turn`: the GNSS updates of the first
@@ -276,13 +294,13 @@ where
             // started with the Earth rate of heading 0 taken out where that
             // of heading ψ was in the mean rate: the difference of their
             // horizontal parts is bias no longer.
-            let psi = e.course - s.turned;
+            let psi = yaw - s.turned;
             let h = |yaw: f64| horizontal_earth_rate(s.roll, s.pitch, yaw, s.lat);
             x.bg -= h(psi) - h(0.0);
         }
         self.nav.reset(x, p).map_err(|er| fail(&er, e.t))?;
         self.yaw_known = true;
-        self.yaw = Some((e.t, e.course, sigma, e.speed));
+        self.yaw = Some((e.t, yaw, sigma, e.speed));
         Ok(())
     }
 

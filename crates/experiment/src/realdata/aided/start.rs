@@ -12,7 +12,7 @@ use sins_earth::Site;
 use sins_strapdown::mechanization::wgs84::EarthNav;
 use sins_ukf::Cov;
 
-use super::inputs::{Epoch, Inputs, imu_name, position_cov, velocity_cov};
+use super::inputs::{self, Epoch, Inputs, imu_name, position_cov, velocity_cov};
 use super::motion::motion_start;
 use super::{MIN_STATIC_S, MOTION_WINDOW_S, UNKNOWN_YAW_SIGMA, input};
 use crate::realdata::LogRunError;
@@ -155,16 +155,16 @@ fn standing_start(
     {
         end += 1;
     }
-    // An epoch's velocity refers to gnss.velocity_latency_s before it: the
-    // last still one says the vehicle stood until its time less the
-    // latency, and it may have moved off after that. The standing ends at
-    // the last epoch by then (a millisecond's tolerance for the times'
-    // rounding).
-    let known = epochs[end].t - earth.aiding.velocity_latency_s + 1e-3;
+    // An epoch's velocity refers to a time before it (gnss.velocity_latency_s
+    // for a logged velocity, half the interval for one from the positions):
+    // the last still one says the vehicle stood until then, and it may have
+    // moved off after. The standing ends at the last epoch by then (a
+    // millisecond's tolerance for the times' rounding).
+    let known = epochs[end].t - inputs::velocity_age(earth, epochs, end) + 1e-3;
     while end > first && epochs[end].t > known {
         end -= 1;
     }
-    let static_s = epochs[end].t - imu_first.max(0.0);
+    let static_s = epochs[end].t.min(known) - imu_first.max(0.0);
     if static_s < MIN_STATIC_S {
         return Err(format!(
             "aided.start = \"align\": the vehicle stands for {static_s:.2} s only at the start \
