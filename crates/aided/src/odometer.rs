@@ -184,6 +184,19 @@ mod tests {
         move || (-2.0 * unif().ln()).sqrt() * (std::f64::consts::TAU * unif()).cos()
     }
 
+    /// `errors` (200 of them) look standard normal: their mean within
+    /// 3/√200 of 0, their variance within 3·√(2/199) of 1.
+    fn assert_standard(errors: &[f64]) {
+        assert_eq!(errors.len(), 200);
+        let m = errors.iter().sum::<f64>() / 200.0;
+        let v = errors.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / 199.0;
+        assert!(m.abs() < 3.0 / 200f64.sqrt(), "mean {m}");
+        assert!(
+            (v - 1.0).abs() < 3.0 * (2.0 / 199.0f64).sqrt(),
+            "variance {v}"
+        );
+    }
+
     #[test]
     fn the_scale_converges_to_the_tyres_with_the_sigma_it_claims() {
         // k = 2.5 %, 10 readings a second for 60 s at 5–20 m/s, σ_s = 5 cm/s,
@@ -211,14 +224,7 @@ mod tests {
             );
             errors.push((est.scale() - k_true) / est.sigma());
         }
-        // 200 normalised errors: mean 0 ± 3/√200, variance 1 ± 3·√(2/199).
-        let m = errors.iter().sum::<f64>() / 200.0;
-        let v = errors.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / 199.0;
-        assert!(m.abs() < 3.0 / 200f64.sqrt(), "mean {m}");
-        assert!(
-            (v - 1.0).abs() < 3.0 * (2.0 / 199.0f64).sqrt(),
-            "variance {v}"
-        );
+        assert_standard(&errors);
     }
 
     #[test]
@@ -246,13 +252,7 @@ mod tests {
             refused += est.counts().1;
             errors.push((est.scale() - k) / est.sigma());
         }
-        let m = errors.iter().sum::<f64>() / 200.0;
-        let v = errors.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / 199.0;
-        assert!(m.abs() < 3.0 / 200f64.sqrt(), "mean {m}");
-        assert!(
-            (v - 1.0).abs() < 3.0 * (2.0 / 199.0f64).sqrt(),
-            "variance {v}"
-        );
+        assert_standard(&errors);
         // 80 000 readings at a 1e-4 refusal rate: 8 expected.
         assert!(refused < 30, "{refused}");
     }

@@ -649,6 +649,15 @@ fn a_fine_alignment_runs_the_filter_with_zero_velocity_over_the_standing() {
     );
 }
 
+/// SIM with the IMU's scale factors at zero, so that the filter's 15
+/// states model every error of it.
+fn sim_without_scale_factors() -> String {
+    SIM.replace(
+        "errors = \"all\"",
+        "errors = \"all\"\ngyro = { scale_factor_sigma_pct = 0.0 }\naccel = { scale_factor_sigma_pct = 0.0 }",
+    )
+}
+
 /// Adds an `odo_mps` column to `dir`'s imu.csv: the truth's forward speed
 /// (the IMU is at the vehicle point; the truth has a row per IMU sample)
 /// times `1 + scale`, plus 5 cm/s of noise.
@@ -710,10 +719,7 @@ fn an_odometer_column_holds_the_along_track_error_through_the_outages() {
     // 5 cm/s of noise.
     let dir = temp("odo");
     // The filter's 15 states model every error of this IMU (no scale factors).
-    let base = SIM.replace(
-        "errors = \"all\"",
-        "errors = \"all\"\ngyro = { scale_factor_sigma_pct = 0.0 }\naccel = { scale_factor_sigma_pct = 0.0 }",
-    );
+    let base = sim_without_scale_factors();
     assert_ne!(base, SIM);
     simulate_from(&dir.0, &base);
     add_odometer(&dir.0, 0.0);
@@ -782,10 +788,7 @@ fn an_odometer_with_a_tyre_scale_error_is_calibrated_while_the_fixes_come_in() {
     // 0.25 m against 0.17 m: the exact one is also an update while the
     // fixes come in).
     let dir = temp("odo-scale");
-    let base = SIM.replace(
-        "errors = \"all\"",
-        "errors = \"all\"\ngyro = { scale_factor_sigma_pct = 0.0 }\naccel = { scale_factor_sigma_pct = 0.0 }",
-    );
+    let base = sim_without_scale_factors();
     simulate_from(&dir.0, &base);
     add_odometer(&dir.0, 0.03);
     let odo = "[constraints]\nodometer = true\nodometer_sigma_mps = 0.05\n";
