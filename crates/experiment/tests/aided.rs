@@ -845,6 +845,23 @@ fn an_odometer_with_a_tyre_scale_error_is_calibrated_while_the_fixes_come_in() {
     assert!(q.1 < n.1, "{q:?} vs {n:?}");
     assert!(q.2 > 0.95, "{q:?}");
     assert!(scaled.counts.odometer_used > 400 && scaled.counts.odometer_rejected < 10);
+    // Without the odometer on, the key is a warning.
+    let sc = Scenario::from_text(
+        &aided_text_from(
+            &base,
+            "ekf",
+            "[constraints]\nodometer_scale_sigma_pct = 5.0\n",
+        ),
+        &dir.0.join("aided.toml"),
+    )
+    .unwrap();
+    assert!(
+        sc.warnings()
+            .iter()
+            .any(|w| w.contains("odometer_scale_sigma_pct = 5 has no effect")),
+        "{:?}",
+        sc.warnings()
+    );
     // A negative σ is an error naming the key.
     let e = run(
         &dir.0,

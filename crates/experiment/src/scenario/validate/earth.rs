@@ -88,6 +88,14 @@ pub(in crate::scenario) fn earth(
     let log = log(spec, p);
     let start_mode = start_mode(spec, p);
     let constraints = constraints(spec, p);
+    let c = &spec.constraints;
+    if c.odometer_scale_sigma_pct > 0.0 && !c.odometer {
+        warnings.push(format!(
+            "constraints.odometer_scale_sigma_pct = {} has no effect with constraints.odometer \
+             = false",
+            c.odometer_scale_sigma_pct
+        ));
+    }
     Some(EarthSettings {
         start: MotionStart {
             pos: Geodetic::from_degrees(m.lat_deg, m.lon_deg, m.h_m),
