@@ -170,18 +170,16 @@ impl OdometerScale {
 
 #[cfg(test)]
 mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha12Rng;
+    use rand_distr::{Distribution, StandardNormal};
+
     use super::*;
 
-    /// A reproducible N(0, 1) (Box–Muller on a small LCG).
+    /// A reproducible N(0, 1) sequence.
     fn normals(seed: u64) -> impl FnMut() -> f64 {
-        let mut r = seed;
-        let mut unif = move || {
-            r = r
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((r >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        move || (-2.0 * unif().ln()).sqrt() * (std::f64::consts::TAU * unif()).cos()
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
+        move || StandardNormal.sample(&mut rng)
     }
 
     /// `errors` (200 of them) look standard normal: their mean within

@@ -7,7 +7,6 @@ use nalgebra::Vector3;
 use sins_aided::constraints::{NonHolonomic, Odometer, ZeroRate, ZeroVelocity};
 use sins_aided::detect::StillDetector;
 use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState};
-
 use sins_strapdown::mechanization::wgs84::Increment;
 use sins_ukf::{Filter, Manifold, Measurement, Process, Update};
 

@@ -11,7 +11,7 @@ use sins_earth::Site;
 use sins_strapdown::mechanization::wgs84::EarthNav;
 use sins_ukf::Cov;
 
-use super::inputs::{Epoch, imu_name, position_cov, velocity_cov};
+use super::inputs::{self, Epoch, imu_name, position_cov, velocity_cov};
 use super::sampler::ToStart;
 use super::start::Method;
 use super::{MOTION_WINDOW_S, input};
@@ -45,9 +45,8 @@ pub(super) fn motion_start(
 }
 
 /// The velocity (NED, m/s) of epoch `k`, its 1σ per axis, and how long
-/// before the epoch it refers to (s): the log's velocity
-/// (`gnss.velocity_latency_s`), or the position change since the visible
-/// epoch before (half that interval).
+/// before the epoch it refers to (s, [`inputs::velocity_age`]): the log's
+/// velocity, or the position change since the visible epoch before.
 fn velocity_of(
     earth: &EarthSettings,
     epochs: &[Epoch],
@@ -58,7 +57,7 @@ fn velocity_of(
         let s = velocity_cov(&c, e.rec.quality, earth)
             .diagonal()
             .map(f64::sqrt);
-        return Some((v, s, earth.aiding.velocity_latency_s));
+        return Some((v, s, inputs::velocity_age(earth, epochs, k)));
     }
     let p = epochs.get(k.checked_sub(1)?)?;
     let dt = e.t - p.t;
@@ -67,7 +66,8 @@ fn velocity_of(
     }
     let s =
         (position_cov(p, earth).diagonal() + position_cov(e, earth).diagonal()).map(f64::sqrt) / dt;
-    Some((p.rec.pos.ned_to(&e.rec.pos) / dt, s, 0.5 * dt))
+    let age = inputs::velocity_age(earth, epochs, k);
+    Some((p.rec.pos.ned_to(&e.rec.pos) / dt, s, age))
 }
 
 /// The in-motion window of epochs `(i, j)` on the velocities' own time
