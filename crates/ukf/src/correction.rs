@@ -1,15 +1,44 @@
-//! The end of an update shared by the UKF and the EKF (gain, correction,
-//! the post-update hook), the weighted mean of sigma points on a
+//! What the filters share around their steps: the check of a new
+//! estimate, the end of an update (gain, correction, the post-update hook)
+//! of the UKF and the EKF, the weighted mean of sigma points on a
 //! manifold, and the sigma-point filters' statistically linearised
 //! transition.
 
 use nalgebra::{Cholesky, SMatrix, SVector};
 
-use crate::dense::{check_finite, symmetrize};
+use crate::dense::{check_finite, factor, symmetrize};
 use crate::error::{FilterError, Stage};
 use crate::manifold::Manifold;
 use crate::sigma::SigmaSet;
-use crate::types::{Cov, Innovation};
+use crate::types::{Cov, Diagnostics, Innovation};
+
+/// The names [`checked_estimate`]'s errors give the covariance and the
+/// state of a filter's first estimate.
+pub(crate) const INITIAL: (&str, &str) = ("initial covariance", "initial state");
+/// … and of an estimate that replaces the current one (`reset`).
+pub(crate) const REPLACEMENT: (&str, &str) = ("covariance", "state");
+
+/// The check a filter makes of a new estimate `(x, P)` before taking it
+/// (`new`, `reset`): `P` finite and positive definite (no jitter), `x`
+/// finite; the errors name them by `names` (covariance, state). Returns
+/// the lower Cholesky factor of `P`.
+pub(crate) fn checked_estimate<X: Manifold<D>, const D: usize>(
+    x: &X,
+    p: &Cov<D>,
+    diag: &mut Diagnostics,
+    step: u64,
+    (cov, state): (&'static str, &'static str),
+) -> Result<Cov<D>, FilterError> {
+    let l = factor(p, None, diag, Stage::Init, step, cov)?;
+    if !x.is_finite() {
+        return Err(FilterError::NonFinite {
+            stage: Stage::Init,
+            step,
+            what: state,
+        });
+    }
+    Ok(l)
+}
 
 /// `K = P_xz S⁻¹`, `NIS = νᵀ S⁻¹ ν`.
 pub(crate) fn gain<const D: usize, const M: usize>(

@@ -2,8 +2,8 @@
 
 use nalgebra::SVector;
 
-use crate::correction::correct;
-use crate::dense::{check_finite, factor, symmetrize};
+use crate::correction::{INITIAL, REPLACEMENT, checked_estimate, correct};
+use crate::dense::{check_finite, symmetrize};
 use crate::error::{FilterError, Stage};
 use crate::manifold::Manifold;
 use crate::model::{Measurement, Process};
@@ -39,14 +39,7 @@ impl<X: Manifold<D>, const D: usize> Ekf<X, D> {
     /// ```
     pub fn new(x0: X, p0: Cov<D>) -> Result<Self, FilterError> {
         let mut diag = Diagnostics::default();
-        factor(&p0, None, &mut diag, Stage::Init, 0, "initial covariance")?;
-        if !x0.is_finite() {
-            return Err(FilterError::NonFinite {
-                stage: Stage::Init,
-                step: 0,
-                what: "initial state",
-            });
-        }
+        checked_estimate(&x0, &p0, &mut diag, 0, INITIAL)?;
         Ok(Self {
             x: x0,
             p: p0,
@@ -88,23 +81,8 @@ impl<X: Manifold<D>, const D: usize> Ekf<X, D> {
     /// `P` is finite and positive definite and `x` finite; on error nothing
     /// changes. The step count is kept.
     pub fn reset(&mut self, x: X, p: Cov<D>) -> Result<(), FilterError> {
-        let l = factor(
-            &p,
-            None,
-            &mut self.diag,
-            Stage::Init,
-            self.step,
-            "covariance",
-        )?;
-        if !x.is_finite() {
-            return Err(FilterError::NonFinite {
-                stage: Stage::Init,
-                step: self.step,
-                what: "state",
-            });
-        }
+        checked_estimate(&x, &p, &mut self.diag, self.step, REPLACEMENT)?;
         self.x = x;
-        let _ = l;
         self.p = p;
         Ok(())
     }

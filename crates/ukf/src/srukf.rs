@@ -2,8 +2,10 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::correction::{finish_state, linearized_transition, sigma_mean};
-use crate::dense::{check_finite, cholesky, factor};
+use crate::correction::{
+    REPLACEMENT, checked_estimate, finish_state, linearized_transition, sigma_mean,
+};
+use crate::dense::{check_finite, cholesky};
 use crate::error::{FilterError, Stage};
 use crate::linalg::{rank_one, sqrt_psd, tria};
 use crate::manifold::Manifold;
@@ -171,23 +173,8 @@ impl<X: Manifold<D>, const D: usize> SquareRootUkf<X, D> {
     /// `P` is finite and positive definite and `x` finite; on error nothing
     /// changes. The step count is kept.
     pub fn reset(&mut self, x: X, p: Cov<D>) -> Result<(), FilterError> {
-        let l = factor(
-            &p,
-            None,
-            &mut self.diag,
-            Stage::Init,
-            self.step,
-            "covariance",
-        )?;
-        if !x.is_finite() {
-            return Err(FilterError::NonFinite {
-                stage: Stage::Init,
-                step: self.step,
-                what: "state",
-            });
-        }
+        let l = checked_estimate(&x, &p, &mut self.diag, self.step, REPLACEMENT)?;
         self.x = x;
-        let _ = p;
         self.s = l;
         Ok(())
     }

@@ -2,7 +2,9 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::correction::{correct, linearized_transition, sigma_mean};
+use crate::correction::{
+    INITIAL, REPLACEMENT, checked_estimate, correct, linearized_transition, sigma_mean,
+};
 use crate::dense::{check_finite, factor, mirror_lower, syr_lower};
 use crate::error::{FilterError, Stage};
 use crate::manifold::Manifold;
@@ -71,14 +73,7 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
     /// positive definite or `x0` is not finite.
     pub fn new(x0: X, p0: Cov<D>, set: SigmaSet<D>) -> Result<Self, FilterError> {
         let mut diag = Diagnostics::default();
-        factor(&p0, None, &mut diag, Stage::Init, 0, "initial covariance")?;
-        if !x0.is_finite() {
-            return Err(FilterError::NonFinite {
-                stage: Stage::Init,
-                step: 0,
-                what: "initial state",
-            });
-        }
+        checked_estimate(&x0, &p0, &mut diag, 0, INITIAL)?;
         let n = set.len();
         Ok(Self {
             points: vec![x0.clone(); n],
@@ -151,23 +146,8 @@ impl<X: Manifold<D>, const D: usize> Ukf<X, D> {
     /// `P` is finite and positive definite and `x` finite; on error nothing
     /// changes. The step count is kept.
     pub fn reset(&mut self, x: X, p: Cov<D>) -> Result<(), FilterError> {
-        let l = factor(
-            &p,
-            None,
-            &mut self.diag,
-            Stage::Init,
-            self.step,
-            "covariance",
-        )?;
-        if !x.is_finite() {
-            return Err(FilterError::NonFinite {
-                stage: Stage::Init,
-                step: self.step,
-                what: "state",
-            });
-        }
+        checked_estimate(&x, &p, &mut self.diag, self.step, REPLACEMENT)?;
         self.x = x;
-        let _ = l;
         self.p = p;
         Ok(())
     }

@@ -5,8 +5,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
 use sins_ukf::{
-    Cov, Cubature, Ekf, FilterError, JulierSymmetric, Manifold, Measurement, MerweScaled, Options,
-    Process, SigmaScheme, SigmaSet, SphericalSimplex, SquareRootUkf, Stage, Ukf, consistency,
+    Cov, Cubature, Ekf, Filter, FilterError, JulierSymmetric, Manifold, Measurement, MerweScaled,
+    Options, Process, SigmaScheme, SigmaSet, SphericalSimplex, SquareRootUkf, Stage, Ukf,
+    consistency,
 };
 
 const D: usize = 4;
@@ -430,6 +431,58 @@ fn a_non_positive_definite_covariance_is_a_predict_error() {
     assert_eq!(e.stage(), Stage::Init);
     assert!(SquareRootUkf::new(Vector2::zeros(), bad, Cubature.sigma_set().unwrap()).is_err());
     assert!(Ekf::new(Vector2::zeros(), bad).is_err());
+}
+
+/// `reset` through the common interface: a covariance that is not
+/// positive definite, or a state that is not finite, is refused by name and
+/// changes nothing; a good estimate is taken and the step count kept.
+fn reset_checks<F: Filter<Vector2<f64>, 2>>(mut f: F) {
+    f.predict(&Pendulum, 0.01).unwrap();
+    let (x1, p1) = (*f.state(), f.covariance());
+    let bad = Matrix2::new(1.0, 2.0, 2.0, 1.0); // eigenvalues 3 and −1
+    assert_eq!(
+        f.reset(Vector2::new(0.1, 0.2), bad).unwrap_err(),
+        FilterError::NotPositiveDefinite {
+            stage: Stage::Init,
+            step: 1,
+            what: "covariance"
+        }
+    );
+    let nan = Vector2::new(f64::NAN, 0.0);
+    assert_eq!(
+        f.reset(nan, Matrix2::identity()).unwrap_err(),
+        FilterError::NonFinite {
+            stage: Stage::Init,
+            step: 1,
+            what: "state"
+        }
+    );
+    assert_eq!((f.state(), f.covariance()), (&x1, p1));
+    let good = Matrix2::new(0.04, 0.01, 0.01, 0.09);
+    f.reset(Vector2::new(0.1, 0.2), good).unwrap();
+    assert_eq!(f.state(), &Vector2::new(0.1, 0.2));
+    assert!((f.covariance() - good).abs().max() < 1e-15);
+    f.predict(&Pendulum, 0.01).unwrap();
+}
+
+#[test]
+fn reset_refuses_a_bad_estimate_and_takes_a_good_one_in_every_filter() {
+    let p0 = Matrix2::identity() * 0.01;
+    let set = MerweScaled::default().sigma_set::<2>().unwrap();
+    let x0 = Vector2::new(0.3, 0.0);
+    reset_checks(Ukf::new(x0, p0, set.clone()).unwrap());
+    reset_checks(SquareRootUkf::new(x0, p0, set).unwrap());
+    reset_checks(Ekf::new(x0, p0).unwrap());
+    // A first estimate's errors say so.
+    let e = Ekf::new(Vector2::new(f64::INFINITY, 0.0), p0).unwrap_err();
+    assert_eq!(
+        e,
+        FilterError::NonFinite {
+            stage: Stage::Init,
+            step: 0,
+            what: "initial state"
+        }
+    );
 }
 
 #[test]
