@@ -98,7 +98,7 @@ where
     configure(&mut r, method, heading, &found, (start_idx, yaw0));
     r.epoch(start_idx, true)?;
     r.interval(first_inc, first_t, first_odo)?;
-    drive(&mut r, &mut sampler)?;
+    r.drive(&mut sampler)?;
     end_warnings(&r, &sampler, earth, &mut warnings);
     let still = r.still.take().map(|mut st| {
         if let Some(t0) = st.since {
@@ -267,39 +267,6 @@ fn configure<F, const D: usize>(
         });
     }
     r.next = start_idx + 1;
-}
-
-/// The filter over the rest of the IMU log, until the last GNSS epoch; a
-/// stop request (Ctrl-C) is honoured every 4096 samples.
-fn drive<F, const D: usize>(
-    r: &mut Runner<'_, F, D>,
-    sampler: &mut Sampler,
-) -> Result<(), LogRunError>
-where
-    InsState: Manifold<D>,
-    F: Filter<InsState, D> + Smoothing<D>,
-    for<'b> InsProcess<'b>: Process<InsState, D>,
-    GnssPosition: Measurement<InsState, D, 3>,
-    GnssVelocity: Measurement<InsState, D, 3>,
-    NonHolonomic: Measurement<InsState, D, 2>,
-    ZeroVelocity: Measurement<InsState, D, 3>,
-    ZeroRate: Measurement<InsState, D, 3>,
-    Odometer: Measurement<InsState, D, 1>,
-{
-    let mut since_check = 0u32;
-    while r.next < r.epochs.len() {
-        let Some(next) = sampler.next() else { break };
-        let (_, t, inc, odo) = next?;
-        r.interval(inc, t, odo)?;
-        since_check += 1;
-        if since_check == 4096 {
-            since_check = 0;
-            if crate::stop::requested() {
-                return Err(LogRunError::Interrupted { t_s: t });
-            }
-        }
-    }
-    Ok(())
 }
 
 /// The filter's first estimate and covariance, what the start found, the

@@ -17,6 +17,7 @@ use super::constraints::{NhcState, StillState, still_state};
 use super::inputs::{self, Clock, Epoch, TruthCursor, position_cov, velocity_cov};
 use super::output::{Out, STATE_COLUMNS, UPDATE_COLUMNS, nis_of};
 use super::report::EpochResult;
+use super::sampler::Sampler;
 use super::smooth::Smoothing;
 use super::{GATE_RECOVERY_S, input};
 use crate::realdata::LogRunError;
@@ -373,6 +374,25 @@ where
             p_h: pa.fixed_view::<2, 2>(0, 0).into_owned(),
             truth,
         });
+        Ok(())
+    }
+
+    /// The filter over the rest of the IMU log, until the last GNSS epoch; a
+    /// stop request (Ctrl-C) is honoured every 4096 samples.
+    pub(super) fn drive(&mut self, sampler: &mut Sampler) -> Result<(), LogRunError> {
+        let mut since_check = 0u32;
+        while self.next < self.epochs.len() {
+            let Some(next) = sampler.next() else { break };
+            let (_, t, inc, odo) = next?;
+            self.interval(inc, t, odo)?;
+            since_check += 1;
+            if since_check == 4096 {
+                since_check = 0;
+                if crate::stop::requested() {
+                    return Err(LogRunError::Interrupted { t_s: t });
+                }
+            }
+        }
         Ok(())
     }
 
