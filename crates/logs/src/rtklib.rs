@@ -47,6 +47,16 @@ pub fn gps_seconds(year: i64, month: i64, day: i64, hour: i64, minute: i64, seco
     (d * 86_400 + hour * 3600 + minute * 60) as f64 + second
 }
 
+/// The days of month `m` (1–12) of year `y` (Gregorian).
+fn days_in_month(y: i64, m: i64) -> i64 {
+    match m {
+        4 | 6 | 9 | 11 => 30,
+        2 if (y % 4 == 0 && y % 100 != 0) || y % 400 == 0 => 29,
+        2 => 28,
+        _ => 31,
+    }
+}
+
 /// The solution quality `Q`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Quality {
@@ -121,6 +131,11 @@ enum Time {
 /// A streaming `.pos` reader.
 pub struct PosReader<R> {
     lines: Lines<R>,
+    /// Fields per epoch line by the column header (its names, the time's
+    /// one name counting twice: date and time, or week and seconds).
+    fields: usize,
+    /// The header's line number.
+    header_line: usize,
     ecef: bool,
     time: Option<Time>,
     velocity: bool,
@@ -141,6 +156,7 @@ impl<R: BufRead> PosReader<R> {
     pub fn new(mut reader: R, path: &Path) -> Result<Self, LogError> {
         // The header is read here directly: `Lines` skips `%` lines.
         let mut header = String::new();
+        let mut header_line = 0;
         let mut line = String::new();
         let mut n = 0;
         loop {
@@ -160,6 +176,7 @@ impl<R: BufRead> PosReader<R> {
             n += 1;
             if line.contains("GPST") || line.contains("UTC") || line.contains("JST") {
                 header = line.trim().to_owned();
+                header_line = n;
             }
         }
         if header.is_empty() {
@@ -192,10 +209,13 @@ impl<R: BufRead> PosReader<R> {
             ));
         }
         let velocity = header.contains("vn(m/s)") || header.contains("vx-ecef");
+        let fields = header.trim_start_matches('%').split_whitespace().count() + 1;
         let mut lines = Lines::new(reader, path);
         lines.skip_numbers(n);
         Ok(Self {
             lines,
+            fields,
+            header_line,
             ecef,
             time: None,
             velocity,
@@ -229,7 +249,34 @@ impl<R: BufRead> PosReader<R> {
                 rest.len()
             )));
         }
+        if tok.len() != self.fields {
+            return Err(err(format!(
+                "{} fields, but the column header (line {}) names {} (the time counting as two): \
+                 the header does not describe the data; re-export the solution",
+                tok.len(),
+                self.header_line,
+                self.fields
+            )));
+        }
         let v = numbers(rest, &err)?;
+        let names = if self.ecef {
+            ["sdx", "sdy", "sdz"]
+        } else {
+            ["sdn", "sde", "sdu"]
+        };
+        let sigmas = names.iter().zip(5..8);
+        let vel_sigmas = self
+            .velocity
+            .then(|| ["sdvn", "sdve", "sdvu"].iter().zip(16..19));
+        for (name, i) in sigmas.chain(vel_sigmas.into_iter().flatten()) {
+            if v[i] < 0.0 {
+                return Err(err(format!(
+                    "field {} ({name}): a standard deviation is negative ({})",
+                    i + 3,
+                    v[i]
+                )));
+            }
+        }
         let quality = Quality::from_code(v[3])
             .ok_or_else(|| err(format!("Q = {} is not a solution quality (1–6)", v[3])))?;
         let (pos, pos_cov, c_en) = if self.ecef {
@@ -281,19 +328,39 @@ fn epoch_time(time: Time, tok: &[&str], err: &dyn Fn(String) -> LogError) -> Res
             }
             let (h, m) = (hms[0].parse::<i64>(), hms[1].parse::<i64>());
             let s = hms[2].parse::<f64>();
+            let (y, mo, day) = (ymd[0], ymd[1], ymd[2]);
+            if !(1980..=9999).contains(&y)
+                || !(1..=12).contains(&mo)
+                || !(1..=days_in_month(y, mo)).contains(&day)
+            {
+                return Err(err(format!(
+                    "`{d}` is not a GPS-era date yyyy/mm/dd (year from 1980, month 1–12, a day of that month)"
+                )));
+            }
             match (h, m, s) {
-                (Ok(h), Ok(m), Ok(s)) if s.is_finite() => {
-                    Ok(gps_seconds(ymd[0], ymd[1], ymd[2], h, m, s))
+                (Ok(h), Ok(m), Ok(s))
+                    if (0..24).contains(&h) && (0..60).contains(&m) && (0.0..60.0).contains(&s) =>
+                {
+                    Ok(gps_seconds(y, mo, day, h, m, s))
                 }
-                _ => Err(err(format!("`{c}` is not a time hh:mm:ss.sss"))),
+                _ => Err(err(format!(
+                    "`{c}` is not a time hh:mm:ss.sss (hours 0–23, minutes 0–59, seconds below 60)"
+                ))),
             }
         }
         Time::WeekSeconds => {
             let w = tok.first().and_then(|v| v.parse::<f64>().ok());
             let s = tok.get(1).and_then(|v| v.parse::<f64>().ok());
             match (w, s) {
-                (Some(w), Some(s)) if w.is_finite() && s.is_finite() => Ok(w * 604_800.0 + s),
-                _ => Err(err("expected GPS week and seconds of week".into())),
+                (Some(w), Some(s))
+                    if w >= 0.0 && w.fract() == 0.0 && (0.0..604_800.0).contains(&s) =>
+                {
+                    Ok(w * 604_800.0 + s)
+                }
+                _ => Err(err(format!(
+                    "`{}` is not a GPS week and seconds of week (a whole week from 0, seconds in [0, 604 800))",
+                    tok.iter().take(2).copied().collect::<Vec<_>>().join(" ")
+                ))),
             }
         }
     }

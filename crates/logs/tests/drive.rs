@@ -110,6 +110,73 @@ fn bad_pos_files_are_named() {
     .unwrap();
     assert!((v[0].t - (2374.0 * 604_800.0 + 243_258.499)).abs() < 1e-6);
     assert_eq!(v[0].quality, Quality::Float);
+    let e = read(&format!(
+        "{head}2374 604800.0 40.0 -105.0 1600.0 2 20 0.01 0.01 0.02 0 0 0 0 0\n"
+    ))
+    .unwrap_err();
+    assert!(e.contains("line 2") && e.contains("seconds of week"), "{e}");
+    // An impossible date or time is refused on its own line, not rolled
+    // over into a later epoch.
+    let ok = row("10:00:00.0");
+    for (bad, what) in [
+        ("2025/07/08 19:43:99.499", "19:43:99.499"),
+        ("2025/07/08 19:99:18.499", "19:99:18.499"),
+        ("2025/07/08 24:00:00.000", "24:00:00.000"),
+        ("2025/13/08 10:00:01.000", "2025/13/08"),
+        ("2025/02/29 10:00:01.000", "2025/02/29"),
+        ("1979/12/31 10:00:01.000", "1979/12/31"),
+    ] {
+        let line = format!("{bad} 40.0 -105.0 1600.0 1 20 0.01 0.01 0.02 0 0 0 0 0\n");
+        let e = read(&format!("{head}{ok}{line}")).unwrap_err();
+        assert!(e.contains("line 3") && e.contains(what), "{bad}: {e}");
+    }
+    // A leap day is a day.
+    let leap = row("10:00:00.0").replace("2025/07/08", "2024/02/29");
+    assert!(read(&format!("{head}{leap}")).is_ok());
+    // A negative standard deviation (RTKLIB's signed fields are the
+    // covariances, `sdne` … `sdun`, which may be negative).
+    let e = read(&format!(
+        "{head}2025/07/08 10:00:00.0 40.0 -105.0 1600.0 1 20 -0.5 0.01 0.02 0 0 0 0 0\n"
+    ))
+    .unwrap_err();
+    assert!(
+        e.contains("line 2") && e.contains("sdn") && e.contains("negative"),
+        "{e}"
+    );
+    assert!(read(&format!(
+        "{head}2025/07/08 10:00:00.0 40.0 -105.0 1600.0 1 20 0.5 0.01 0.02 -0.003 0.001 -0.002 0 0\n"
+    ))
+    .is_ok());
+    let vhead = head.replace(
+        "ratio\n",
+        "ratio vn(m/s) ve(m/s) vu(m/s) sdvn sdve sdvu sdvne sdveu sdvun\n",
+    );
+    let vrow = |sdvn: &str| {
+        format!(
+            "2025/07/08 10:00:00.0 40.0 -105.0 1600.0 1 20 0.01 0.01 0.02 0 0 0 0 0 1 2 0 {sdvn} 0.01 0.01 0 0 0\n"
+        )
+    };
+    assert!(
+        read(&format!("{vhead}{}", vrow("0.01"))).unwrap()[0]
+            .vel
+            .is_some()
+    );
+    let e = read(&format!("{vhead}{}", vrow("-0.01"))).unwrap_err();
+    assert!(e.contains("sdvn") && e.contains("negative"), "{e}");
+    // A header that does not describe its data: velocities it does not
+    // name would be dropped unseen, a column it leaves out shifts the rest.
+    let e = read(&format!("{head}{}", vrow("0.01"))).unwrap_err();
+    assert!(
+        e.contains("line 2") && e.contains("24 fields") && e.contains("header (line 1) names 15"),
+        "{e}"
+    );
+    let e = read(&format!(
+        "{}{}",
+        head.replace(" height(m)", ""),
+        row("10:00:00.0")
+    ))
+    .unwrap_err();
+    assert!(e.contains("15 fields") && e.contains("names 14"), "{e}");
 }
 
 #[test]
