@@ -103,20 +103,35 @@ fn csv_columns(
         }
         Some(out)
     };
-    let (kind, cols) = if let Some(c) = find(&RATE_COLUMNS) {
-        (ImuKind::Rates, c)
-    } else if let Some(c) = find(&INCREMENT_COLUMNS) {
-        (ImuKind::Increments, c)
-    } else {
-        return Err(LogError::at(
-            path,
-            Some(n),
-            format!(
-                "not an IMU header: expected the columns {} (rates) or {} (increments), found `{text}`",
-                RATE_COLUMNS.join(","),
-                INCREMENT_COLUMNS.join(",")
-            ),
-        ));
+    if let Some(m) = crate::lines::repeated_name(names) {
+        return Err(LogError::at(path, Some(n), m));
+    }
+    let (kind, cols) = match (find(&RATE_COLUMNS), find(&INCREMENT_COLUMNS)) {
+        (Some(_), Some(_)) => {
+            return Err(LogError::at(
+                path,
+                Some(n),
+                format!(
+                    "the header names both the rate columns ({}) and the increment columns ({}): \
+                     keep one set",
+                    RATE_COLUMNS[1..].join(","),
+                    INCREMENT_COLUMNS[1..].join(",")
+                ),
+            ));
+        }
+        (Some(c), None) => (ImuKind::Rates, c),
+        (None, Some(c)) => (ImuKind::Increments, c),
+        (None, None) => {
+            return Err(LogError::at(
+                path,
+                Some(n),
+                format!(
+                    "not an IMU header: expected the columns {} (rates) or {} (increments), found `{text}`",
+                    RATE_COLUMNS.join(","),
+                    INCREMENT_COLUMNS.join(",")
+                ),
+            ));
+        }
     };
     // Records are t, accel, gyro: the increment header lists the
     // gyros first.

@@ -235,6 +235,20 @@ pub(crate) fn csv_names(text: &str, delim: char) -> Vec<String> {
     names
 }
 
+/// The first column name a header repeats, as a message (`None` when every
+/// name is different): which copy holds the data is not for a reader to
+/// guess.
+pub(crate) fn repeated_name(names: &[String]) -> Option<String> {
+    names.iter().enumerate().find_map(|(j, n)| {
+        let i = names[..j].iter().position(|m| m == n)?;
+        Some(format!(
+            "the header names column `{n}` twice (columns {} and {}): keep one",
+            i + 1,
+            j + 1
+        ))
+    })
+}
+
 /// Parses the fields of a line as finite numbers — a CSV line split at
 /// `sep` ([`split_csv`]), or whitespace-separated fields when `None` —
 /// naming the column on failure.
@@ -288,6 +302,9 @@ pub(crate) fn header_columns(
     line: usize,
 ) -> Result<(Vec<String>, Vec<Option<usize>>), LogError> {
     let names = csv_names(text, delim);
+    if let Some(m) = repeated_name(&names) {
+        return Err(LogError::at(path, Some(line), m));
+    }
     let cols: Vec<Option<usize>> = expected
         .iter()
         .map(|c| names.iter().position(|n| n == c))

@@ -80,10 +80,13 @@ impl Table {
                 "the file is empty (a header line is needed)".into(),
             ));
         };
-        let (_, head) = head?;
+        let (head_line, head) = head?;
         let head = head.trim_start_matches('\u{feff}');
         let delim = crate::lines::csv_delimiter(head).unwrap_or(',');
         let header = crate::lines::csv_names(head, delim);
+        if let Some(m) = crate::lines::repeated_name(&header) {
+            return Err(err(Some(head_line), m));
+        }
         let mut rows = Vec::new();
         let mut values = 0usize;
         for line in lines {

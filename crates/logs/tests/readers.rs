@@ -74,6 +74,17 @@ fn bad_imu_input_is_named_by_file_and_line() {
     assert!(e.contains("not an IMU log"), "{e}");
     let e = imu_all(&format!("{}\n", "9".repeat(70_000))).unwrap_err();
     assert!(e.contains("longer than"), "{e}");
+    // A column named twice, or both sets of columns: which one holds the
+    // data is not guessed.
+    let e = imu_all("fx,t,fx,fy,fz,wx,wy,wz\n0,1.0,0,0,-9.8,0,0,0\n").unwrap_err();
+    assert!(
+        e.contains("line 1") && e.contains("`fx` twice (columns 1 and 3)"),
+        "{e}"
+    );
+    let e = imu_all("t,fx,fy,fz,wx,wy,wz,dthx,dthy,dthz,dvx,dvy,dvz\n").unwrap_err();
+    assert!(e.contains("both the rate columns"), "{e}");
+    let table = sins_logs::table::Table::parse("t,x,x\n1,2,3\n", Path::new("a.csv")).unwrap_err();
+    assert!(table.to_string().contains("`x` twice"), "{table}");
 }
 
 #[test]
