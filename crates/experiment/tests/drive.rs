@@ -249,3 +249,34 @@ fn a_long_outage_keeps_its_nhc() {
     assert!(scores.end_h_max_m < 200.0, "{}", scores.end_h_max_m);
     assert!(scores.max_h_m < 300.0, "{}", scores.max_h_m);
 }
+
+#[test]
+fn a_log_with_its_own_times_under_an_inherited_timetag_is_named() {
+    // A scenario built on the drive's inherits its log.imu_timetag; an IMU
+    // log with its own time stamps must not then be read as the raw
+    // logger CSV (whose first-line error hid the cause).
+    let dir = std::env::temp_dir().join(format!("sins-drive-tag-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let imu = dir.join("imu_rates.csv");
+    let rows: String = (0..20)
+        .map(|k| format!("{},0,0,-9.8,0,0,0\n", f64::from(k) * 0.01))
+        .collect();
+    std::fs::write(&imu, format!("t,fx,fy,fz,wx,wy,wz\n{rows}")).unwrap();
+    let text = format!(
+        "base = {:?}\n[log]\nimu = {:?}\nimu_start_gps_s = 1436038461.854\n",
+        config().display().to_string(),
+        imu.display().to_string()
+    );
+    std::fs::write(dir.join("own.toml"), text).unwrap();
+    let sc = Scenario::from_file(&dir.join("own.toml")).unwrap();
+    let e = navigate_aided(&sc, AidedOptions::default())
+        .unwrap_err()
+        .to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        e.contains("log.imu_timetag is set")
+            && e.contains("a rates CSV")
+            && e.contains("imu_timetag = \"\""),
+        "{e}"
+    );
+}

@@ -87,6 +87,23 @@ pub(super) fn open_imu(
         .as_deref()
         .ok_or_else(|| input("log.imu: no IMU log named (the aided run reads [log])"))?;
     if let Some(tag) = &log.imu_timetag {
+        // A log that carries its own time stamps read as a raw logger CSV
+        // fails on its first line with a message that hides why (the key
+        // is easily inherited through `base`).
+        if let Ok(r) = ImuReader::open(path) {
+            let kind = match r.format() {
+                ImuFormat::Csv(ImuKind::Rates) => "a rates CSV",
+                ImuFormat::Csv(ImuKind::Increments) => "an increments CSV",
+                ImuFormat::KfGins => "a KF-GINS text",
+            };
+            return Err(input(format!(
+                "log.imu_timetag is set ({}), but the IMU log {} is {kind} with its own time \
+                 stamps, not a raw logger CSV: for such a log set log.imu_timetag = \"\" \
+                 (a base scenario may have set it)",
+                tag.display(),
+                path.display()
+            )));
+        }
         let (mut reader, tt, repeated) = timetag::TimetagReader::open(path, tag, log.imu_repeats)?;
         let mut head = std::collections::VecDeque::with_capacity(LOOKAHEAD);
         for r in reader.by_ref().take(LOOKAHEAD) {
