@@ -401,6 +401,23 @@ fn bad_logs_get_clear_errors() {
     let e = error_with(&dir.0, "gnss", "late.csv", &join(&late));
     assert!(e.contains("does not overlap"), "{e}");
 
+    // A bad line after the last GNSS epoch, where the filter has stopped:
+    // the rest of the log is read and checked all the same.
+    let last_t: f64 = lines[lines.len() - 1]
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let tail = format!("{imu}{},abc,0,0,0,0,0\n", last_t + 1.0);
+    let e = error_with(&dir.0, "imu", "tail.csv", &tail);
+    assert!(
+        e.contains("tail.csv")
+            && e.contains(&format!("line {}", lines.len() + 1))
+            && e.contains("`abc` is not a number"),
+        "{e}"
+    );
+
     // An absurd lever arm is refused by the scenario.
     let t = aided_text("ekf", "").replace(
         "lever_arm_m = [0.0, -0.05, -0.65]",

@@ -99,6 +99,7 @@ where
     r.epoch(start_idx, true)?;
     r.interval(first_inc, first_t, first_odo)?;
     r.drive(&mut sampler)?;
+    sampler.check_rest()?;
     end_warnings(&r, &sampler, earth, &mut warnings);
     let still = r.still.take().map(|mut st| {
         if let Some(t0) = st.since {

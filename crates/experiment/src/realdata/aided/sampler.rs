@@ -61,6 +61,17 @@ impl Sampler {
         }
     }
 
+    /// Reads the rest of the log without navigating it (the run ends at the
+    /// last GNSS epoch), so that a bad line after it — a cut last line, a
+    /// field that is not a number, time going back — is refused as
+    /// anywhere else in the file.
+    pub(super) fn check_rest(&mut self) -> Result<(), LogRunError> {
+        while let Some(r) = self.stream.next() {
+            r?;
+        }
+        Ok(())
+    }
+
     /// The next sample's interval `(t_start, t_end)`, increments and
     /// odometer speed; samples that do not advance the time are skipped.
     pub(super) fn next(&mut self) -> Option<Result<Sample, LogRunError>> {
