@@ -431,6 +431,44 @@ fn bad_logs_get_clear_errors() {
 }
 
 #[test]
+fn gyros_in_degrees_are_warned_of_by_the_innovations() {
+    // The simulated increments with the angles in degrees: nothing in a
+    // line is wrong, but the GNSS then disagrees with the filter at nearly
+    // every epoch. The right log gets no such warning.
+    let dir = temp("degrees");
+    simulate_into(&dir.0);
+    let imu = std::fs::read_to_string(dir.0.join("imu.csv")).unwrap();
+    let mut lines = imu.lines();
+    let head = lines.next().unwrap();
+    let cols: Vec<&str> = head.split(',').collect();
+    let deg: String = lines
+        .map(|l| {
+            l.split(',')
+                .zip(&cols)
+                .map(|(v, c)| {
+                    let x: f64 = v.parse().unwrap();
+                    if c.starts_with("dth") {
+                        x.to_degrees()
+                    } else {
+                        x
+                    }
+                    .to_string()
+                })
+                .collect::<Vec<_>>()
+                .join(",")
+                + "\n"
+        })
+        .collect();
+    std::fs::write(dir.0.join("imu_deg.csv"), format!("{head}\n{deg}")).unwrap();
+    let warned = |r: &AidedRun| r.warnings.iter().any(|w| w.contains("NIS lie above"));
+    let good = run(&dir.0, &aided_text("ekf", "")).unwrap();
+    assert!(!warned(&good), "{:?}", good.warnings);
+    let text = aided_text("ekf", "").replace("imu = \"imu.csv\"", "imu = \"imu_deg.csv\"");
+    let bad = run(&dir.0, &text).unwrap();
+    assert!(warned(&bad), "{:?}", bad.warnings);
+}
+
+#[test]
 fn a_gap_of_seconds_in_the_imu_is_reported_and_crossed() {
     let dir = temp("gap");
     simulate_into(&dir.0);

@@ -20,7 +20,7 @@ use super::runner::{Runner, Standing};
 use super::sampler::{self, Sampler};
 use super::smooth::{Forward, Smoothing, smooth_outputs};
 use super::start::{self, Heading, Method};
-use super::tally::{counts, nis_summary, start_summary};
+use super::tally::{counts, nis_summary, nis_warning, start_summary};
 use crate::realdata::LogRunError;
 use crate::scenario::{AidedFilter, EarthSettings, Scenario};
 
@@ -234,7 +234,11 @@ fn assemble<F, const D: usize>(
         states: r.out.states.into_string(),
         summary,
         gnss_speed: r.epochs.iter().map(|e| (e.t, e.speed)).collect(),
-        warnings: done.warnings,
+        warnings: done
+            .warnings
+            .into_iter()
+            .chain(nis_warning(&r.pos_nis))
+            .collect(),
     }
 }
 

@@ -42,6 +42,26 @@ pub(super) fn nis_summary(pos: &[f64], vel: &[f64]) -> NisSummary {
     }
 }
 
+/// A warning when the position innovations disagree with the filter's
+/// covariance far beyond chance: more than a quarter of the position NIS
+/// values (at least 20 of them) above the 97.5 % point of χ²(3), where
+/// 2.5 % belong. The cause is then in the input rather than the tuning —
+/// gyros in °/s, a wrong time base, GNSS σ far too small.
+pub(super) fn nis_warning(pos: &[f64]) -> Option<String> {
+    let high = chi2_quantile_exact(0.975, 3.0);
+    let above = pos.iter().filter(|v| **v > high).count();
+    let share = above as f64 / pos.len().max(1) as f64;
+    (pos.len() >= 20 && share > 0.25).then(|| {
+        format!(
+            "{:.0} % of the position updates' NIS lie above the 95 % interval's upper end \
+             ({high:.2}), where 2.5 % belong: the GNSS disagrees with the filter far beyond its \
+             covariance. Check the IMU's units (m/s², rad/s or rad and m/s increments), its \
+             time base (log.imu_start_gps_s, imu.time_offset_s), the mount and the GNSS σ",
+            100.0 * share
+        )
+    })
+}
+
 /// How the filter started, for `summary.json`.
 pub(super) fn start_summary(
     method: &Method,
