@@ -1451,6 +1451,25 @@ fn set_overrides_any_value_and_the_resolved_scenario_reruns_the_same() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(bad.split('=').next().unwrap()), "{err}");
     }
+    // An assignment the schema refuses is blamed on the --set, not on the
+    // file it is laid over.
+    for (bad, says) in [
+        ("bogus.key=1", "unknown field `bogus`"),
+        ("output.decimation=\"ten\"", "output.decimation"),
+    ] {
+        let o = sins()
+            .args(["check", sc.to_str().unwrap(), "--set", bad])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.starts_with(&format!("error: --set {}", bad.split('=').next().unwrap()))
+                && err.contains(says)
+                && err.contains("laid over"),
+            "{err}"
+        );
+    }
 }
 
 #[test]

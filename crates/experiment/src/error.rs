@@ -56,6 +56,17 @@ pub enum ScenarioError {
         /// The parser's message.
         message: String,
     },
+    /// A `--set` assignment the schema refuses on its own (an unknown key,
+    /// a wrong type or length), laid over the file `path`.
+    #[error("--set {assignment}: {message} (laid over {})", path.display())]
+    Override {
+        /// The scenario file.
+        path: PathBuf,
+        /// The assignment, `key=value`.
+        assignment: String,
+        /// The parser's message.
+        message: String,
+    },
     /// Parsed, but values are invalid; every problem, each with its key.
     #[error("{}: {} problem(s):\n  {}", path.display(), problems.len(), lines(problems))]
     Invalid {

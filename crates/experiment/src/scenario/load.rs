@@ -382,6 +382,7 @@ fn finish(
     overrides: &Overrides,
     path: &Path,
 ) -> Result<ScenarioSpec, ScenarioError> {
+    let before = (!overrides.is_empty()).then(|| merged.clone());
     let problems = overrides.apply(&mut merged);
     if !problems.is_empty() {
         return Err(ScenarioError::Invalid {
@@ -389,7 +390,35 @@ fn finish(
             problems,
         });
     }
-    from_table(merged, path)
+    from_table(merged, path).map_err(|e| match (&e, before) {
+        (ScenarioError::Parse { .. }, Some(before)) => blame_override(e, &before, overrides, path),
+        _ => e,
+    })
+}
+
+/// A parse error of the scenario with its overrides laid over `before`
+/// (the files alone, which parse): the first `--set` assignment that fails
+/// by itself takes the blame, else the error stands.
+fn blame_override(
+    e: ScenarioError,
+    before: &toml::Table,
+    overrides: &Overrides,
+    path: &Path,
+) -> ScenarioError {
+    for (assignment, single) in overrides.singles() {
+        let mut t = before.clone();
+        if !single.apply(&mut t).is_empty() {
+            continue;
+        }
+        if let Err(ScenarioError::Parse { message, .. }) = from_table(t, path) {
+            return ScenarioError::Override {
+                path: path.to_owned(),
+                assignment,
+                message: message.split_whitespace().collect::<Vec<_>>().join(" "),
+            };
+        }
+    }
+    e
 }
 
 fn from_table(t: toml::Table, path: &Path) -> Result<ScenarioSpec, ScenarioError> {

@@ -54,6 +54,18 @@ impl Overrides {
     }
 
     /// The keys set or scaled, in order.
+    /// Each value set, as `key=value` and as overrides of its own.
+    pub(super) fn singles(&self) -> impl Iterator<Item = (String, Overrides)> + '_ {
+        self.set
+            .iter()
+            .map(|(k, v)| (format!("{k}={v}"), Overrides::none().set(k, v.clone())))
+    }
+
+    /// Whether there is nothing to change.
+    pub(super) fn is_empty(&self) -> bool {
+        self.set.is_empty() && self.scale.is_empty()
+    }
+
     pub(super) fn keys(&self) -> impl Iterator<Item = &str> {
         self.set
             .iter()
