@@ -192,6 +192,24 @@ fn check_cmd(scenario: &std::path::Path, explain: bool, set: &[String]) -> ExitC
             } else {
                 print!("{}", sc.spec().to_toml());
             }
+            if let Some(earth) = sc.earth()
+                && let Some(imu) = &earth.log.imu
+            {
+                let gnss = earth
+                    .log
+                    .gnss
+                    .as_ref()
+                    .map_or("no GNSS log".to_owned(), |g| {
+                        format!("GNSS {}", g.display())
+                    });
+                eprintln!(
+                    "{}: a scenario for recorded logs (IMU {}, {gnss}), for `sins navigate`; \
+                     no Monte Carlo job",
+                    sc.name(),
+                    imu.display()
+                );
+                return ExitCode::SUCCESS;
+            }
             let threads = match sc.threads() {
                 0 => std::thread::available_parallelism().map_or(1, |n| n.get() as u64),
                 t => t,

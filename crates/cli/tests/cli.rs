@@ -1684,3 +1684,19 @@ fn navigate_writes_the_sensor_error_estimates_of_28_states() {
         assert!(b != 0.0 && a == b, "{name}: {a} vs {b}");
     }
 }
+
+#[test]
+fn check_of_a_log_scenario_names_its_logs_not_a_monte_carlo_job() {
+    let o = sins()
+        .args(["check", &repo("configs/real/drive_0708.toml")])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("a scenario for recorded logs")
+            && err.contains("imu_1934.csv")
+            && !err.contains("realisation"),
+        "{err}"
+    );
+}
