@@ -124,7 +124,13 @@ fn axes(v: [Option<f64>; 3], k: f64) -> Option<String> {
 pub(crate) fn allan_cmd(imu: &std::path::Path, out: &std::path::Path) -> Result<(), ExitCode> {
     let t = table(imu)?;
     let (csv, figures) = logs::allan(&t).map_err(|e| {
-        eprintln!("error: {}: {e}", imu.display());
+        // The table's own errors name the file already.
+        let (msg, name) = (e.to_string(), imu.display().to_string());
+        if msg.starts_with(&name) {
+            eprintln!("error: {msg}");
+        } else {
+            eprintln!("error: {name}: {msg}");
+        }
         ExitCode::from(2)
     })?;
     let mut dir = stage(out, output::kind::ALLAN)?;

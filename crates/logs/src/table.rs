@@ -87,6 +87,20 @@ impl Table {
         if let Some(m) = crate::lines::repeated_name(&header) {
             return Err(err(Some(head_line), m));
         }
+        let number = |n: &str| n.parse::<f64>().is_ok();
+        if header
+            .iter()
+            .all(|n| n.split_whitespace().all(number) && !n.trim().is_empty())
+        {
+            return Err(err(
+                Some(head_line),
+                format!(
+                    "`{}` is numbers, not a header: a CSV whose first line names its columns is \
+                     expected (a KF-GINS text or a raw logger CSV has no header)",
+                    head.chars().take(60).collect::<String>()
+                ),
+            ));
+        }
         let mut rows = Vec::new();
         let mut values = 0usize;
         for line in lines {

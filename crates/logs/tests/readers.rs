@@ -85,6 +85,14 @@ fn bad_imu_input_is_named_by_file_and_line() {
     assert!(e.contains("both the rate columns"), "{e}");
     let table = sins_logs::table::Table::parse("t,x,x\n1,2,3\n", Path::new("a.csv")).unwrap_err();
     assert!(table.to_string().contains("`x` twice"), "{table}");
+    // A file without a header line (a KF-GINS text, a raw logger CSV).
+    for text in [
+        "1.0 2 3\n1.1 2 3\n",
+        "0.1,0.2,9.8,1,2,3,10\n0.1,0.2,9.8,1,2,3,20\n",
+    ] {
+        let e = sins_logs::table::Table::parse(text, Path::new("a.csv")).unwrap_err();
+        assert!(e.to_string().contains("not a header"), "{e}");
+    }
 }
 
 #[test]

@@ -391,6 +391,20 @@ pub fn navigate(
 /// text) and the noise figures read off each, in the column order
 /// `fx, fy, fz, wx, wy, wz`.
 pub fn allan(imu: &Table) -> Result<(String, Vec<(String, NoiseFigures)>), NavigateError> {
+    let missing: Vec<&str> = IMU_COLUMNS
+        .iter()
+        .copied()
+        .filter(|c| !imu.has(c))
+        .collect();
+    if !missing.is_empty() {
+        return Err(NavigateError::Input(format!(
+            "not a rates CSV (the column(s) {} are missing): sins allan reads a rates CSV with \
+             the columns {} (s, m/s², rad/s) over a standing stretch; convert an increments \
+             CSV, a KF-GINS text or a raw logger CSV to one first",
+            missing.join(", "),
+            IMU_COLUMNS.join(", ")
+        )));
+    }
     let dt = imu.uniform_dt()?;
     let cols = imu.columns(&IMU_COLUMNS)?;
     let mut curves = Vec::new();

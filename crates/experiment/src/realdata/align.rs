@@ -227,7 +227,8 @@ fn static_window(
     let t: f64 = samples.iter().map(|s| s.0).sum();
     if samples.len() < 2 || t < 1.0 {
         return Err(format!(
-            "the window {t0} … {t1} s holds {} samples over {t:.3} s: at least 1 s is needed",
+            "the window {from} … {to} s holds {} samples ({t0:.3} … {t1:.3} s), {t:.3} s of \
+             data: at least 1 s is needed",
             samples.len()
         ));
     }
@@ -241,8 +242,9 @@ fn refusal(req: &AlignRequest<'_>, bg: f64, t: f64, yaw_sigma: f64) -> String {
     format!(
         "gyrocompassing needs the gyro to see the Earth's horizontal rate ({:.4} °/s here); \
          with a horizontal gyro bias of {:.4} °/s (1σ, {}) and the noise over {t:.1} s its \
-         heading σ would be {:.1}° (limit {:.1}°): align the heading in motion from the GNSS \
-         course instead (sins navigate with aided.start = \"align\")",
+         heading σ would be {:.1}° (limit {:.1}°): take the heading from the GNSS course \
+         instead (sins navigate with aided.start = \"align\" levels while standing and \
+         takes the heading from the course once the vehicle moves)",
         (sins_earth::wgs84::OMEGA_IE * req.lat.cos()).to_degrees(),
         bg.to_degrees(),
         req.sensor_name,
