@@ -418,6 +418,16 @@ fn bad_logs_get_clear_errors() {
         "{e}"
     );
 
+    // A log that is not there, or a directory: the error names the key.
+    for (key, to) in [("gnss", "not_there.csv"), ("imu", ".")] {
+        let t = aided_text("ekf", "").replace(
+            &format!("{key} = \"{key}.csv\""),
+            &format!("{key} = \"{to}\""),
+        );
+        let e = run(&dir.0, &t).err().unwrap();
+        assert!(e.starts_with(&format!("log.{key} = ")), "{e}");
+    }
+
     // An absurd lever arm is refused by the scenario.
     let t = aided_text("ekf", "").replace(
         "lever_arm_m = [0.0, -0.05, -0.65]",

@@ -189,6 +189,27 @@ impl Free {
     }
 }
 
+/// An error naming the `[log]` key of the first of `files` (key, path) that
+/// is not a file one can open: the reader's own message would name the
+/// path only.
+pub(crate) fn missing_file<'a>(
+    files: impl IntoIterator<Item = (&'a str, Option<&'a Path>)>,
+) -> Result<(), LogRunError> {
+    for (key, path) in files {
+        let Some(p) = path else { continue };
+        if let Err(e) = std::fs::File::open(p) {
+            return Err(LogRunError::Input(format!("{key} = {}: {e}", p.display())));
+        }
+        if p.is_dir() {
+            return Err(LogRunError::Input(format!(
+                "{key} = {}: a directory, not a log file",
+                p.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The truth log and its first row, which must lie inside the IMU log
 /// (whose first sample is at `t_first_imu`, with its time offset; `dt` its
 /// interval).
@@ -226,6 +247,7 @@ pub fn navigate(
     imu_path: &Path,
     truth_path: &Path,
 ) -> Result<LogRun, LogRunError> {
+    missing_file([("log.imu", Some(imu_path)), ("log.truth", Some(truth_path))])?;
     let mut reader = ImuReader::open(imu_path)?;
     let kind = reader.format().kind();
     let mut head: Vec<ImuRecord> = Vec::with_capacity(LOOKAHEAD);

@@ -417,6 +417,13 @@ pub(super) fn read(
         .gnss
         .as_deref()
         .ok_or_else(|| input("log.gnss: no GNSS log named (the aided run reads [log])"))?;
+    let log = &earth.log;
+    crate::realdata::missing_file([
+        ("log.imu", log.imu.as_deref()),
+        ("log.imu_timetag", log.imu_timetag.as_deref()),
+        ("log.gnss", Some(gnss_path)),
+        ("log.truth", log.truth.as_deref()),
+    ])?;
     let glog = gnss::read(gnss_path)?;
     let (mut imu, imu_base) = open_imu(earth, warnings)?;
     let (clock, shift) = clock(earth, imu_base, &glog, warnings)?;
