@@ -208,6 +208,16 @@ fn earth_scenarios_are_validated() {
     ] {
         assert!(keys.contains(&k), "no problem for {k}: {p:#?}");
     }
+    // Outages out of time order or overlapping would be scored twice.
+    let p = problems(&format!(
+        "{base}[gnss.outages]\nlist = [[100.0, 130.0], [120.0, 140.0]]\n"
+    ));
+    assert!(
+        p.len() == 1
+            && p[0].starts_with("gnss.outages.list[1]")
+            && p[0].contains("without overlap"),
+        "{p:?}"
+    );
     let p = problems("[earth]\nmodel = \"round\"\n[filter]\nkind = \"none\"\n");
     assert!(
         p[0].starts_with("earth.model: unknown variant `round`"),

@@ -67,7 +67,7 @@ impl<R: BufRead> Lines<R> {
                     format!("the line is longer than {MAX_LINE} bytes: not a log of this kind")
                 } else {
                     "the last line has no end of line: the file looks cut short (re-export it, \
-                     or remove the partial line)"
+                     remove the partial line, or — if the line is whole — end it with a newline)"
                         .into()
                 };
                 return Some(Err(LogError::at(&self.path, Some(self.number), message)));

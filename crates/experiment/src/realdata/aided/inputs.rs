@@ -425,6 +425,13 @@ pub(super) fn read(
         ("log.truth", log.truth.as_deref()),
     ])?;
     let glog = gnss::read(gnss_path)?;
+    if earth.aiding.use_velocity && glog.records.iter().all(|r| r.vel.is_none()) {
+        warnings.push(format!(
+            "gnss.use_velocity = true, but the GNSS log {} has no velocities: position updates \
+             only",
+            gnss_path.display()
+        ));
+    }
     let (mut imu, imu_base) = open_imu(earth, warnings)?;
     let (clock, shift) = clock(earth, imu_base, &glog, warnings)?;
     imu.shift = shift;

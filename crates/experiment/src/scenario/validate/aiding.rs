@@ -69,7 +69,7 @@ pub(super) fn aiding(spec: &ScenarioSpec, p: &mut Problems) -> AidingSettings {
 }
 
 /// `[gnss.outages]`: periodic ones or a list (not both), each window
-/// finite and in order.
+/// finite and in order, the list's windows in time order without overlap.
 fn outages(o: &OutageSpec, p: &mut Problems) -> Outages {
     let periodic = o.length_s != 0.0;
     let ok = p.finite("gnss.outages.start_s", &[o.start_s])
@@ -81,6 +81,17 @@ fn outages(o: &OutageSpec, p: &mut Problems) -> Outages {
             p.push(
                 &format!("gnss.outages.list[{i}]"),
                 format!("must be [start, end] with end > start, got {w:?}"),
+            );
+        }
+        // Each outage is scored once: in time order, none inside another.
+        if i > 0 && w[0] < o.list[i - 1][1] {
+            p.push(
+                &format!("gnss.outages.list[{i}]"),
+                format!(
+                    "{w:?} starts before the previous outage {:?} ends: give the outages in time \
+                     order, without overlap",
+                    o.list[i - 1]
+                ),
             );
         }
     }
@@ -349,9 +360,15 @@ pub(super) fn aided_filter(
             format!(
                 "with earth.model = \"wgs84\" the aided filter (filter.kind = \"{}\") has 15 \
                  error states (position, velocity, attitude, gyro and accelerometer biases) or 21 \
-                 (and the scale factors), got {states}; filter.kind = \"none\" navigates free \
-                 inertial",
-                filter.kind.name()
+                 (and the scale factors), got {states}{}; filter.kind = \"none\" navigates \
+                 free inertial",
+                filter.kind.name(),
+                if states == 16 {
+                    " (paper mode's default, when the key is not set: set filter.states = 15 \
+                     or 21)"
+                } else {
+                    ""
+                }
             ),
         );
         return None;
