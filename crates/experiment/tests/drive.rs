@@ -189,15 +189,18 @@ fn the_drive_cut_to_start_moving_is_aligned_in_motion() {
     eprintln!("in-motion start against the whole drive's filter: roll, pitch, yaw {d:?}°");
     assert!(d[0].abs() < 1.7 && d[1].abs() < 1.7, "{d:?}");
     assert!(d[2].abs() < 1.0, "{d:?}");
-    // From positions only (4 Hz RTK: the velocity of an interval to a few
-    // cm/s), the start is the same to a fraction of a degree.
     // gnss.use_velocity (the drive's setting) over a log without them.
     assert!(
-        run_p.warnings.iter().any(|w| w.contains("has no velocities")),
+        run_p
+            .warnings
+            .iter()
+            .any(|w| w.contains("has no velocities")),
         "{:?}",
         run_p.warnings
     );
     assert!(!run.warnings.iter().any(|w| w.contains("has no velocities")));
+    // From positions only (4 Hz RTK: the velocity of an interval to a few
+    // cm/s), the start is the same to a fraction of a degree.
     let p = &run_p.summary.start;
     assert_eq!(p.method, "motion", "{p:?}");
     let dp = [
