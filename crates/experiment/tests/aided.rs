@@ -418,6 +418,11 @@ fn bad_logs_get_clear_errors() {
         "{e}"
     );
 
+    // A GNSS log of one epoch.
+    let one: String = gnss.lines().take(2).map(|l| format!("{l}\n")).collect();
+    let e = error_with(&dir.0, "gnss", "one.csv", &one);
+    assert!(e.contains("one.csv has one epoch"), "{e}");
+
     // A log that is not there, or a directory: the error names the key.
     for (key, to) in [("gnss", "not_there.csv"), ("imu", ".")] {
         let t = aided_text("ekf", "").replace(

@@ -76,6 +76,12 @@ pub fn read_tag(path: &Path) -> Result<TimeTag, LogError> {
     let mut last = [0u8; 8];
     f.seek(SeekFrom::End(-8)).map_err(io)?;
     f.read_exact(&mut last).map_err(io)?;
+    if u32_at(&last, 0) == 0 {
+        return Err(err(
+            "the last record's tick is 0 ms: the TIMETAG covers no time (a log stopped at \
+             once, or a damaged file)",
+        ));
+    }
     Ok(TimeTag {
         start_gps_s: (time - GPS_EPOCH_UNIX_S) + sec,
         duration_s: f64::from(u32_at(&last, 0)) / 1000.0,

@@ -71,6 +71,15 @@ fn the_imu_log_with_its_timetag() {
         "{}",
         mean / 9.806_65
     );
+    // A TIMETAG whose last record's tick is 0 covers no time.
+    let mut bytes = std::fs::read(data("imu_1934.csv.tag")).unwrap();
+    let n = bytes.len();
+    bytes[n - 8..n - 4].copy_from_slice(&0u32.to_le_bytes());
+    let bad = std::env::temp_dir().join(format!("sins-tick0-{}.tag", std::process::id()));
+    std::fs::write(&bad, &bytes).unwrap();
+    let e = timetag::read_tag(&bad).unwrap_err().to_string();
+    let _ = std::fs::remove_file(&bad);
+    assert!(e.contains("tick is 0"), "{e}");
 }
 
 #[test]

@@ -397,11 +397,13 @@ pub fn allan(imu: &Table) -> Result<(String, Vec<(String, NoiseFigures)>), Navig
         .filter(|c| !imu.has(c))
         .collect();
     if !missing.is_empty() {
+        let names: Vec<String> = missing.iter().map(|c| format!("`{c}`")).collect();
         return Err(NavigateError::Input(format!(
-            "not a rates CSV (the column(s) {} are missing): sins allan reads a rates CSV with \
-             the columns {} (s, m/s², rad/s) over a standing stretch; convert an increments \
-             CSV, a KF-GINS text or a raw logger CSV to one first",
-            missing.join(", "),
+            "not a rates CSV (missing column{} {}): sins allan reads a rates CSV with the \
+             columns {} (s, m/s², rad/s) over a standing stretch; convert an increments CSV, a \
+             KF-GINS text or a raw logger CSV to one first",
+            if names.len() == 1 { "" } else { "s" },
+            names.join(", "),
             IMU_COLUMNS.join(", ")
         )));
     }

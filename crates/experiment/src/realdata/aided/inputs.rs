@@ -425,6 +425,13 @@ pub(super) fn read(
         ("log.truth", log.truth.as_deref()),
     ])?;
     let glog = gnss::read(gnss_path)?;
+    if glog.records.len() < 2 {
+        return Err(input(format!(
+            "the GNSS log {} has one epoch: the run goes from a fix to the last one, so at \
+             least two are needed",
+            gnss_path.display()
+        )));
+    }
     if earth.aiding.use_velocity && glog.records.iter().all(|r| r.vel.is_none()) {
         warnings.push(format!(
             "gnss.use_velocity = true, but the GNSS log {} has no velocities: position updates \
