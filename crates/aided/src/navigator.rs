@@ -42,6 +42,7 @@ pub struct Navigator<F, const D: usize> {
     filter: F,
     mech: Mechanization,
     noise: ImuNoise,
+    gyro_mean: Option<Vector3<f64>>,
     lever: Vector3<f64>,
     prev: Increment,
     last_rate: Vector3<f64>,
@@ -82,6 +83,7 @@ where
             filter,
             mech,
             noise,
+            gyro_mean: None,
             lever,
             prev: Increment::zero(dt),
             last_rate: Vector3::zeros(),
@@ -90,6 +92,13 @@ where
             history: [(f64::NEG_INFINITY, Vector3::zeros()); HISTORY],
             head: 0,
         }
+    }
+
+    /// Makes the gyro bias a Gauss–Markov process around `mean` (rad/s;
+    /// the noise model's in-run correlation time), or holds it again
+    /// (`None`, the default): [`InsProcess::gyro_mean`].
+    pub fn set_gyro_bias_mean(&mut self, mean: Option<Vector3<f64>>) {
+        self.gyro_mean = mean;
     }
 
     fn remember(&mut self) {
@@ -172,6 +181,7 @@ where
             noise: &self.noise,
             raw: *raw,
             prev: self.prev,
+            gyro_mean: self.gyro_mean,
         };
         let comp = p.compensated(self.filter.state());
         self.filter.predict(&p, raw.dt)?;

@@ -26,6 +26,15 @@
 //! and at the UKF's with this model.) For `t ≪ T` the two models agree;
 //! beyond, this one over-bounds the in-run part's variance.
 //!
+//! Optionally ([`InsProcess::gyro_mean`]) the gyro bias is instead a
+//! Gauss–Markov process around a known mean `b̄` — the turn-on bias a
+//! standing alignment measured — with the in-run part's `T`: the estimate
+//! relaxes towards the mean, `b̂ ← b̄ + (b̂ − b̄) e^{−Δt/T}`, and
+//! `δḃ_g = −δb_g / T + w_b` (`F_bb = −I/T`, the derivative of that
+//! propagation). The turn-on error is then taken as known (the alignment's
+//! σ, well below the in-run σ, is forgotten within `T`); without a measured
+//! turn-on bias (a start in motion or from the truth) it is not offered.
+//!
 //! with `D = diag(1 ⊘ (1 + s))` the derivative of the compensation
 //! (KF-GINS takes it as `I`), `w_v`, `w_ψ` the velocity and angle random walks (the noise
 //! densities of the accelerometers and gyros). Discretised per IMU step as
@@ -112,6 +121,10 @@ pub struct InsProcess<'a> {
     pub raw: Increment,
     /// The previous interval's compensated increments.
     pub prev: Increment,
+    /// The gyro bias's mean `b̄` (rad/s) when it is a Gauss–Markov process
+    /// around it with `noise.gyro.bias_markov`'s correlation time (see the
+    /// module docs); `None`: the turn-on constant with its driving noise.
+    pub gyro_mean: Option<Vector3<f64>>,
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -222,10 +235,16 @@ impl InsProcess<'_> {
         put(idx::PSI, idx::V, &nb.pv);
         put(idx::PSI, idx::PSI, &-skew(&w_in));
         put(idx::PSI, idx::BG, &-(cbn * dg));
-        // δḃ = w_b: no deterministic part (see the module docs).
+        // δḃ = w_b: no deterministic part (see the module docs), unless the
+        // gyro bias is a Gauss–Markov process around a known mean (below).
         if D > idx::SA {
             put(idx::V, idx::SA, &(cbn * da * Matrix3::from_diagonal(&f)));
             put(idx::PSI, idx::SG, &-(cbn * dg * Matrix3::from_diagonal(&w)));
+        }
+        if let Some((_, tau)) = self.gyro_markov() {
+            for k in 0..3 {
+                m[(idx::BG + k, idx::BG + k)] = -1.0 / tau;
+            }
         }
         m
     }
@@ -260,15 +279,32 @@ impl InsProcess<'_> {
     pub fn compensated(&self, x: &InsState) -> Increment {
         x.compensate(&self.raw)
     }
+
+    /// The gyro bias's mean and correlation time when it is a Gauss–Markov
+    /// process (a mean given and the gyros' model has one).
+    fn gyro_markov(&self) -> Option<(Vector3<f64>, f64)> {
+        let mean = self.gyro_mean?;
+        let (_, tau) = self.noise.gyro.bias_markov?;
+        (tau > 0.0).then_some((mean, tau))
+    }
+
+    /// The gyro bias after `dt`: held, or relaxed towards its mean.
+    fn gyro_bias_after(&self, bg: &Vector3<f64>, dt: f64) -> Vector3<f64> {
+        match self.gyro_markov() {
+            Some((mean, tau)) => mean + (bg - mean) * (-dt / tau).exp(),
+            None => *bg,
+        }
+    }
 }
 
 macro_rules! impl_process {
     ($d:literal) => {
         impl Process<InsState, $d> for InsProcess<'_> {
-            fn propagate(&self, x: &InsState, _dt: f64) -> InsState {
+            fn propagate(&self, x: &InsState, dt: f64) -> InsState {
                 let inc = x.compensate(&self.raw);
                 InsState {
                     nav: self.mech.step(&x.nav, &self.prev, &inc),
+                    bg: self.gyro_bias_after(&x.bg, dt),
                     ..*x
                 }
             }

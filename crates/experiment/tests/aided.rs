@@ -484,6 +484,69 @@ fn gyros_in_degrees_are_warned_of_by_the_innovations() {
 }
 
 #[test]
+fn a_markov_gyro_bias_needs_a_standing_start_and_a_markov_model() {
+    let dir = temp("markov");
+    simulate_into(&dir.0);
+    let markov = "[aided]\ngyro_bias = \"markov\"\n";
+    let held = run(&dir.0, &aided_text("ekf", "")).unwrap();
+    let r = run(&dir.0, &aided_text("ekf", markov)).unwrap();
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("markov")),
+        "{:?}",
+        r.warnings
+    );
+    // The bias now relaxes between updates: a different run, as good.
+    let (a, b) = (held.summary.scores.unwrap(), r.summary.scores.unwrap());
+    eprintln!(
+        "held: median {:.3} m, max {:.3} m, inside 3σ {:.3}; markov: {:.3}, {:.3}, {:.3}",
+        a.end_h_median_m,
+        a.end_h_max_m,
+        a.inside_3sigma,
+        b.end_h_median_m,
+        b.end_h_max_m,
+        b.inside_3sigma
+    );
+    assert_ne!(held.states, r.states);
+    assert!(b.end_h_median_m < 2.0 * a.end_h_median_m + 0.1);
+    assert!(b.inside_3sigma > 0.9 * a.inside_3sigma);
+    // A start in motion has no measured turn-on bias: held, with a warning.
+    let motion = run(
+        &dir.0,
+        &aided_text(
+            "ekf",
+            "[aided]\ngyro_bias = \"markov\"\nstart = \"motion\"\n",
+        ),
+    )
+    .unwrap();
+    assert!(
+        motion
+            .warnings
+            .iter()
+            .any(|w| w.contains("aided.gyro_bias = \"markov\"") && w.contains("held")),
+        "{:?}",
+        motion.warnings
+    );
+    let plain = run(&dir.0, &aided_text("ekf", "[aided]\nstart = \"motion\"\n")).unwrap();
+    assert_eq!(motion.states, plain.states);
+    // Without an in-run Gauss–Markov process there is nothing to relax by.
+    let text = aided_text("ekf", markov).replace(
+        "errors = \"all\"",
+        "errors = \"all\"\ngyro = { bias_instability_dps = 0.0 }",
+    );
+    let refused = |text: &str| match run(&dir.0, text) {
+        Ok(_) => panic!("accepted: {text}"),
+        Err(e) => e,
+    };
+    let e = refused(&text);
+    assert!(
+        e.contains("aided.gyro_bias") && e.contains("Gauss–Markov"),
+        "{e}"
+    );
+    let e = refused(&aided_text("ekf", "[aided]\ngyro_bias = \"decay\"\n"));
+    assert!(e.contains("aided.gyro_bias") && e.contains("markov"), "{e}");
+}
+
+#[test]
 fn a_gap_of_seconds_in_the_imu_is_reported_and_crossed() {
     let dir = temp("gap");
     simulate_into(&dir.0);

@@ -215,6 +215,10 @@ pub struct AidedStart {
     /// Fine alignment over the last this many seconds of the standing
     /// period (0: none).
     pub fine_align_s: f64,
+    /// `aided.gyro_bias = "markov"`: after a standing alignment the gyro
+    /// bias is a Gauss–Markov process around its turn-on estimate
+    /// (`sins_aided::InsProcess::gyro_mean`); else held.
+    pub gyro_bias_markov: bool,
 }
 
 /// How an aided filter starts on a log (`aided.start`).

@@ -85,7 +85,7 @@ where
         start_state::<D>(earth, af, &inp.epochs, start_idx, &pre, method)?;
     let yaw0 = x0.nav.euler().yaw;
     let filter = make(x0, p0).map_err(|e| input(format!("the filter could not start: {e}")))?;
-    let nav = Navigator::<F, D>::new(
+    let mut nav = Navigator::<F, D>::new(
         filter,
         earth.mechanization,
         af.noise,
@@ -93,6 +93,17 @@ where
         t_start,
         dt,
     );
+    if earth.start_mode.gyro_bias_markov {
+        match method {
+            // The turn-on gyro bias the standing period measured.
+            Method::Align { .. } => nav.set_gyro_bias_mean(Some(x0.bg)),
+            _ => warnings.push(format!(
+                "aided.gyro_bias = \"markov\" needs the turn-on gyro bias of a standing \
+                 alignment; the {} start has none, so the bias is held",
+                method.name()
+            )),
+        }
+    }
     let mut r = Runner::new(earth, af, &inp.epochs, nav, clock, truth, dt);
     r.rate_imu = rate_imu;
     configure(&mut r, method, heading, &found, (start_idx, yaw0));

@@ -266,6 +266,17 @@ pub enum StartName {
     Truth,
 }
 
+/// What the aided filter does with the gyro bias between updates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GyroBiasName {
+    /// Held: the turn-on constant driven by the in-run noise.
+    Held,
+    /// A Gauss–Markov process around the turn-on bias of a standing
+    /// alignment (its estimate relaxes towards it).
+    Markov,
+}
+
 /// `[aided]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -289,4 +300,6 @@ pub struct AidedSpec {
     /// standing period ends and runs with zero-velocity updates until then
     /// (0: the coarse alignment over the whole period only).
     pub fine_align_s: f64,
+    /// `held` or `markov` (see [`GyroBiasName`]).
+    pub gyro_bias: Choice<GyroBiasName>,
 }

@@ -10,7 +10,9 @@ use sins_imu::ImuModel;
 use sins_strapdown::paper::FilterKind;
 use sins_ukf::SigmaScheme;
 
-use crate::scenario::raw::{ConstraintSpec, OutageSpec, RepeatsName, ScenarioSpec, StartName};
+use crate::scenario::raw::{
+    ConstraintSpec, GyroBiasName, OutageSpec, RepeatsName, ScenarioSpec, StartName,
+};
 use crate::scenario::{
     AidedFilter, AidedStart, AidingSettings, Constraints, FilterSettings, LogSettings, Nhc,
     StartMethod, Still,
@@ -331,6 +333,8 @@ pub(super) fn start_mode(spec: &ScenarioSpec, p: &mut Problems) -> AidedStart {
     if method == StartMethod::Truth && spec.log.truth.is_empty() {
         p.push("aided.start", "\"truth\" needs a truth file in log.truth");
     }
+    let gyro_bias_markov =
+        p.choice("aided.gyro_bias", &a.gyro_bias, GyroBiasName::Held) == GyroBiasName::Markov;
     AidedStart {
         method,
         static_speed_mps: a.static_speed_mps,
@@ -339,6 +343,7 @@ pub(super) fn start_mode(spec: &ScenarioSpec, p: &mut Problems) -> AidedStart {
         level_sigma: a.level_sigma_deg.to_radians(),
         gyrocompass_max_sigma: a.gyrocompass_max_sigma_deg.to_radians(),
         fine_align_s: a.fine_align_s,
+        gyro_bias_markov,
     }
 }
 
@@ -391,6 +396,14 @@ pub(super) fn aided_filter(
     let mut noise = ImuNoise::from_model(sensor?);
     noise.accel.density = filter.accel_density;
     noise.gyro.density = filter.gyro_density;
+    let in_run = matches!(noise.gyro.bias_markov, Some((s, tau)) if tau > 0.0 && s.max() > 0.0);
+    if matches!(spec.aided.gyro_bias.get(), Ok(GyroBiasName::Markov)) && !in_run {
+        p.push(
+            "aided.gyro_bias",
+            "\"markov\" needs the gyros' in-run Gauss–Markov process \
+             (sensor.gyro bias_instability with bias_instability_tau_s)",
+        );
+    }
     Some(AidedFilter {
         kind: filter.kind,
         states: states as usize,
