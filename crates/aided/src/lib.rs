@@ -41,7 +41,7 @@ pub mod state;
 
 pub use gnss::{GnssPosition, GnssVelocity};
 pub use navigator::{Counts, Navigator};
-pub use process::{ImuNoise, InsProcess, TriadNoise, initial_covariance};
+pub use process::{GyroMean, ImuNoise, InsProcess, TriadNoise, initial_covariance};
 pub use state::InsState;
 
 /// The linear-algebra crate this crate's API is written in (its vectors,

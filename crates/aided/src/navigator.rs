@@ -20,7 +20,7 @@ use sins_strapdown::mechanization::wgs84::{Increment, Mechanization};
 use sins_ukf::{Cov, Filter, FilterError, Measurement, Process, Update};
 
 use crate::gnss::{GnssPosition, GnssVelocity, antenna_position};
-use crate::process::{ImuNoise, InsProcess};
+use crate::process::{GyroMean, ImuNoise, InsProcess};
 use crate::state::{InsState, idx};
 
 /// What the GNSS updates did.
@@ -42,7 +42,7 @@ pub struct Navigator<F, const D: usize> {
     filter: F,
     mech: Mechanization,
     noise: ImuNoise,
-    gyro_mean: Option<Vector3<f64>>,
+    gyro_mean: Option<GyroMean>,
     lever: Vector3<f64>,
     prev: Increment,
     last_rate: Vector3<f64>,
@@ -94,10 +94,10 @@ where
         }
     }
 
-    /// Makes the gyro bias a Gauss–Markov process around `mean` (rad/s;
-    /// the noise model's in-run correlation time), or holds it again
-    /// (`None`, the default): [`InsProcess::gyro_mean`].
-    pub fn set_gyro_bias_mean(&mut self, mean: Option<Vector3<f64>>) {
+    /// Makes the gyro bias a Gauss–Markov process around `mean` (the noise
+    /// model's in-run correlation time), or holds it again (`None`, the
+    /// default): [`InsProcess::gyro_mean`].
+    pub fn set_gyro_bias_mean(&mut self, mean: Option<GyroMean>) {
         self.gyro_mean = mean;
     }
 

@@ -28,12 +28,16 @@
 //!
 //! Optionally ([`InsProcess::gyro_mean`]) the gyro bias is instead a
 //! Gauss–Markov process around a known mean `b̄` — the turn-on bias a
-//! standing alignment measured — with the in-run part's `T`: the estimate
-//! relaxes towards the mean, `b̂ ← b̄ + (b̂ − b̄) e^{−Δt/T}`, and
-//! `δḃ_g = −δb_g / T + w_b` (`F_bb = −I/T`, the derivative of that
-//! propagation). The turn-on error is then taken as known (the alignment's
-//! σ, well below the in-run σ, is forgotten within `T`); without a measured
-//! turn-on bias (a start in motion or from the truth) it is not offered.
+//! standing alignment measured — with the in-run part's `T` (one for the
+//! triad): the estimate relaxes towards the mean,
+//! `b̂ ← b̄ + (b̂ − b̄) e^{−Δt/T}`, and `δḃ_g = −δb_g / T + w_b`, with
+//! `Φ_bb = e^{−Δt/T}` exactly (the derivative of that propagation, also
+//! for steps as long as `T`). The mean's own error is not a state: it is
+//! folded into the process as extra steady variance, the driving noise
+//! `2 (σ² + σ_b̄²) / T` with `σ_b̄²` the filter's bias variance when the
+//! mean was taken, so the bias error's steady σ is `√(σ² + σ_b̄²)`. Without
+//! a measured turn-on bias (a start in motion or from the truth) it is not
+//! offered.
 //!
 //! with `D = diag(1 ⊘ (1 + s))` the derivative of the compensation
 //! (KF-GINS takes it as `I`), `w_v`, `w_ψ` the velocity and angle random walks (the noise
@@ -121,10 +125,20 @@ pub struct InsProcess<'a> {
     pub raw: Increment,
     /// The previous interval's compensated increments.
     pub prev: Increment,
-    /// The gyro bias's mean `b̄` (rad/s) when it is a Gauss–Markov process
-    /// around it with `noise.gyro.bias_markov`'s correlation time (see the
-    /// module docs); `None`: the turn-on constant with its driving noise.
-    pub gyro_mean: Option<Vector3<f64>>,
+    /// The gyro bias's mean when it is a Gauss–Markov process around it
+    /// with `noise.gyro.bias_markov`'s correlation time (see the module
+    /// docs); `None`: the turn-on constant with its driving noise.
+    pub gyro_mean: Option<GyroMean>,
+}
+
+/// The mean a Gauss–Markov gyro bias relaxes to ([`InsProcess::gyro_mean`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GyroMean {
+    /// The mean `b̄`, rad/s.
+    pub bias: Vector3<f64>,
+    /// Its error variance per axis `σ_b̄²`, (rad/s)² (the filter's when it
+    /// was taken): added to the process's steady variance.
+    pub variance: Vector3<f64>,
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -261,7 +275,12 @@ impl InsProcess<'_> {
             .copy_from(&(vel * dt));
         q.fixed_view_mut::<3, 3>(idx::PSI, idx::PSI)
             .copy_from(&(att * dt));
-        for (i, d) in [(idx::BG, ng.bias_drive()), (idx::BA, na.bias_drive())] {
+        let gyro_drive = match self.gyro_markov() {
+            // The mean's error variance on top of the in-run part's.
+            Some((mean, tau)) => ng.bias_drive() + mean.variance * (2.0 / tau),
+            None => ng.bias_drive(),
+        };
+        for (i, d) in [(idx::BG, gyro_drive), (idx::BA, na.bias_drive())] {
             for k in 0..3 {
                 q[(i + k, i + k)] = d[k] * dt;
             }
@@ -270,7 +289,15 @@ impl InsProcess<'_> {
     }
 
     fn phi<const D: usize>(&self, x: &InsState, dt: f64) -> SMatrix<f64, D, D> {
-        SMatrix::<f64, D, D>::identity() + self.f_matrix::<D>(x) * dt
+        let mut phi = SMatrix::<f64, D, D>::identity() + self.f_matrix::<D>(x) * dt;
+        if let Some((_, tau)) = self.gyro_markov() {
+            // Exact, as the propagation: 1 − Δt/T would turn negative for
+            // a step (an IMU gap) longer than T.
+            for k in 0..3 {
+                phi[(idx::BG + k, idx::BG + k)] = (-dt / tau).exp();
+            }
+        }
+        phi
     }
 
     /// The compensated increments of the interval at `x` (what the
@@ -282,7 +309,7 @@ impl InsProcess<'_> {
 
     /// The gyro bias's mean and correlation time when it is a Gauss–Markov
     /// process (a mean given and the gyros' model has one).
-    fn gyro_markov(&self) -> Option<(Vector3<f64>, f64)> {
+    fn gyro_markov(&self) -> Option<(GyroMean, f64)> {
         let mean = self.gyro_mean?;
         let (_, tau) = self.noise.gyro.bias_markov?;
         (tau > 0.0).then_some((mean, tau))
@@ -291,7 +318,7 @@ impl InsProcess<'_> {
     /// The gyro bias after `dt`: held, or relaxed towards its mean.
     fn gyro_bias_after(&self, bg: &Vector3<f64>, dt: f64) -> Vector3<f64> {
         match self.gyro_markov() {
-            Some((mean, tau)) => mean + (bg - mean) * (-dt / tau).exp(),
+            Some((mean, tau)) => mean.bias + (bg - mean.bias) * (-dt / tau).exp(),
             None => *bg,
         }
     }

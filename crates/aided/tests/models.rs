@@ -8,7 +8,8 @@ use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
 use sins_aided::state::idx;
 use sins_aided::{
-    GnssPosition, GnssVelocity, ImuNoise, InsProcess, InsState, TriadNoise, initial_covariance,
+    GnssPosition, GnssVelocity, GyroMean, ImuNoise, InsProcess, InsState, TriadNoise,
+    initial_covariance,
 };
 use sins_earth::Geodetic;
 use sins_strapdown::mechanization::wgs84::{EarthNav, Increment, Mechanization};
@@ -121,72 +122,84 @@ fn noise_with_gyro_tau(tau: f64) -> ImuNoise {
 
 #[test]
 fn a_gauss_markov_gyro_bias_relaxes_to_its_mean_in_the_model_and_in_phi() {
-    // τ = 1 s against dt = 0.01: Φ_bb = 1 − dt/τ = 0.99 against the
-    // propagation's e^{−dt/τ} (a relative 5e-5 apart); a Φ without the decay
-    // (1) or a propagation without it would be 1e-2 off in those columns.
-    let dt = 0.01;
+    // τ = 1 s against dt = 0.01: the propagation's e^{−dt/τ} is Φ_bb's; a Φ
+    // without the decay (1) or a propagation without it would be 1e-2 off
+    // in those columns.
     let (tau, mean) = (1.0, Vector3::new(2e-3, -1e-3, 0.5e-3));
+    let gm = GyroMean {
+        bias: mean,
+        variance: Vector3::repeat(1e-8),
+    };
     let mech = Mechanization::default();
     let n = noise_with_gyro_tau(tau);
     let x = state();
-    let raw = raw_increment(dt);
-    let p = InsProcess {
-        mech: &mech,
-        noise: &n,
-        raw,
-        prev: x.compensate(&raw),
-        gyro_mean: Some(mean),
-    };
-    let fx = Process::<InsState, 15>::propagate(&p, &x, dt);
-    let a = (-dt / tau).exp();
-    for k in 0..3 {
-        let want = mean[k] + (x.bg[k] - mean[k]) * a;
-        assert!(
-            (fx.bg[k] - want).abs() < 1e-18,
-            "{k}: {} vs {want}",
-            fx.bg[k]
-        );
+    for dt in [0.01, 3.0] {
+        let raw = raw_increment(dt);
+        let p = InsProcess {
+            mech: &mech,
+            noise: &n,
+            raw,
+            prev: x.compensate(&raw),
+            gyro_mean: Some(gm),
+        };
+        let fx = Process::<InsState, 15>::propagate(&p, &x, dt);
+        let a = (-dt / tau).exp();
+        for k in 0..3 {
+            // b̄ + (b − b̄) a, whatever the step (a closed form, not the code's).
+            let want = mean[k] * (1.0 - a) + x.bg[k] * a;
+            assert!(
+                (fx.bg[k] - want).abs() < 1e-18,
+                "{k}: {} vs {want}",
+                fx.bg[k]
+            );
+        }
+        assert_eq!(fx.ba, x.ba, "only the gyro bias relaxes");
+        let phi: SMatrix<f64, 15, 15> = Process::<InsState, 15>::jacobian(&p, &x, dt).unwrap();
+        for j in idx::BG..idx::BG + 3 {
+            // Positive and exact also for a step (an IMU gap) 3 τ long.
+            assert_eq!(phi[(j, j)], a);
+            if dt > 0.1 {
+                continue;
+            }
+            let eps = 1e-6;
+            let mut e = SVector::<f64, 15>::zeros();
+            e[j] = eps;
+            let fy = Process::<InsState, 15>::propagate(&p, &Manifold::<15>::retract(&x, &e), dt);
+            let col: SVector<f64, 15> = fx.local(&fy) / eps;
+            let rel = (col - phi.column(j)).amax() / col.amax();
+            assert!(
+                rel < 2e-3,
+                "column {j}: Φ {} vs {}",
+                phi.column(j).transpose(),
+                col.transpose()
+            );
+        }
+        // Without a mean the bias is held and Φ_bb = 1, whatever τ.
+        let held = InsProcess {
+            gyro_mean: None,
+            ..p
+        };
+        assert_eq!(Process::<InsState, 15>::propagate(&held, &x, dt).bg, x.bg);
+        let phi0: SMatrix<f64, 15, 15> = Process::<InsState, 15>::jacobian(&held, &x, dt).unwrap();
+        assert_eq!(phi0[(idx::BG, idx::BG)], 1.0);
     }
-    assert_eq!(fx.ba, x.ba, "only the gyro bias relaxes");
-    let phi: SMatrix<f64, 15, 15> = Process::<InsState, 15>::jacobian(&p, &x, dt).unwrap();
-    for j in idx::BG..idx::BG + 3 {
-        let eps = 1e-6;
-        let mut e = SVector::<f64, 15>::zeros();
-        e[j] = eps;
-        let fy = Process::<InsState, 15>::propagate(&p, &Manifold::<15>::retract(&x, &e), dt);
-        let col: SVector<f64, 15> = fx.local(&fy) / eps;
-        let rel = (col - phi.column(j)).amax() / col.amax();
-        assert!(
-            rel < 2e-3,
-            "column {j}: Φ {} vs {}",
-            phi.column(j).transpose(),
-            col.transpose()
-        );
-        assert!((phi[(j, j)] - (1.0 - dt / tau)).abs() < 1e-15);
-    }
-    // Without a mean the bias is held and Φ_bb = I, whatever τ.
-    let held = InsProcess {
-        gyro_mean: None,
-        ..p
-    };
-    assert_eq!(Process::<InsState, 15>::propagate(&held, &x, dt).bg, x.bg);
-    let phi0: SMatrix<f64, 15, 15> = Process::<InsState, 15>::jacobian(&held, &x, dt).unwrap();
-    assert_eq!(phi0[(idx::BG, idx::BG)], 1.0);
 }
 
 #[test]
 fn a_gauss_markov_gyro_bias_reaches_its_steady_variance() {
     // With no update the EKF's gyro-bias variance goes from its turn-on σ²
-    // to the process's steady state — σ² to first order in Δt/τ: with
-    // q = 2σ²/τ, φ = 1 − Δt/τ and Q_k = ½ (φ² + 1) q Δt, the fixed point of
-    // P = φ² P + Q_k — and the estimate to the mean as e^{−t/τ}; held, the
-    // variance grows as q t.
+    // to the process's steady state σ² + σ_b̄² (the in-run part's and the
+    // mean's error), to first order in Δt/τ, and the estimate to the mean
+    // as e^{−t/τ}; held, the variance grows as q t.
     let (dt, tau, sigma) = (0.01, 2.0, 2e-4);
     let mech = Mechanization::default();
     let mut n = noise_with_gyro_tau(tau);
     n.gyro.bias_sigma = Vector3::repeat(1e-3);
     let x0 = state();
-    let mean = Vector3::new(1e-3, -1e-3, 2e-3);
+    let gm = GyroMean {
+        bias: Vector3::new(1e-3, -1e-3, 2e-3),
+        variance: Vector3::repeat(sigma * sigma / 4.0),
+    };
     let p0 = initial_covariance::<15>(
         &Vector3::repeat(0.5),
         &Vector3::repeat(0.1),
@@ -194,7 +207,7 @@ fn a_gauss_markov_gyro_bias_reaches_its_steady_variance() {
         &n,
     );
     let var0 = p0[(idx::BG, idx::BG)];
-    let run = |mean: Option<Vector3<f64>>| {
+    let run = |mean: Option<GyroMean>| {
         let mut f = Ekf::new(x0, p0).unwrap();
         let raw = raw_increment(dt);
         for _ in 0..2000 {
@@ -210,25 +223,24 @@ fn a_gauss_markov_gyro_bias_reaches_its_steady_variance() {
         (f.state().bg, f.covariance()[(idx::BG, idx::BG)])
     };
     let t = 2000.0 * dt;
-    let (bg, var) = run(Some(mean));
-    let (phi, q) = (1.0 - dt / tau, 2.0 * sigma * sigma / tau);
-    let want = 0.5 * (phi * phi + 1.0) * q * dt / (1.0 - phi * phi);
+    let (bg, var) = run(Some(gm));
+    let steady = sigma * sigma * 1.25;
     assert!(
-        (var / want - 1.0).abs() < 1e-6,
-        "{var:e} vs {want:e} (from {var0:e})"
+        (var / steady - 1.0).abs() < dt / tau,
+        "{var:e} vs {steady:e} (from {var0:e})"
     );
-    assert!((var / (sigma * sigma) - 1.0).abs() < dt / tau, "{var:e}");
     assert!(
-        var0 > 20.0 * var,
+        var0 > 10.0 * var,
         "the start's variance is the turn-on σ², far above"
     );
     let a = (-t / tau).exp();
     for k in 0..3 {
-        let e = mean[k] + (x0.bg[k] - mean[k]) * a;
+        let e = gm.bias[k] + (x0.bg[k] - gm.bias[k]) * a;
         assert!((bg[k] - e).abs() < 1e-12, "{k}: {} vs {e}", bg[k]);
     }
     let (bg_held, var_held) = run(None);
     assert_eq!(bg_held, x0.bg);
+    let q = 2.0 * sigma * sigma / tau;
     assert!(
         (var_held - (var0 + q * t)).abs() < 1e-3 * var_held,
         "{var_held:e}"

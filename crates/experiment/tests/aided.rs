@@ -509,6 +509,48 @@ fn a_markov_gyro_bias_needs_a_standing_start_and_a_markov_model() {
     assert_ne!(held.states, r.states);
     assert!(b.end_h_median_m < 2.0 * a.end_h_median_m + 0.1);
     assert!(b.inside_3sigma > 0.9 * a.inside_3sigma);
+    // Inside the first outage (30–45 s; no update of any kind on this
+    // drive) the estimate relaxes to the mean the summary reports as
+    // e^{−Δt/τ} from epoch to epoch (τ = 5 s here).
+    let text = aided_text("ekf", markov).replace(
+        "errors = \"all\"",
+        "errors = \"all\"\ngyro = { bias_instability_tau_s = 5.0 }",
+    );
+    let r5 = run(&dir.0, &text).unwrap();
+    let m = r5
+        .summary
+        .start
+        .gyro_bias_mean
+        .expect("the mean is reported");
+    assert!(m.t_s < 30.0, "taken at {} s", m.t_s);
+    assert!(held.summary.start.gyro_bias_mean.is_none());
+    let head: Vec<&str> = r5.states.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (t, bx, by) = (col("t"), col("bgx_dps"), col("bgy_dps"));
+    let rows: Vec<Vec<f64>> = r5
+        .states
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .filter(|v: &Vec<f64>| (31.0..44.0).contains(&v[t]))
+        .collect();
+    assert!(rows.len() > 20, "{} rows", rows.len());
+    for w in rows.windows(2) {
+        let a = (-(w[1][t] - w[0][t]) / 5.0).exp();
+        for (c, mean) in [(bx, m.dps[0]), (by, m.dps[1])] {
+            let want = mean + (w[0][c] - mean) * a;
+            assert!(
+                (w[1][c] - want).abs() < 1e-9,
+                "t {}: {} vs {want}",
+                w[1][t],
+                w[1][c]
+            );
+        }
+    }
     // A start in motion has no measured turn-on bias: held, with a warning.
     let motion = run(
         &dir.0,

@@ -69,8 +69,8 @@ use sins_ukf::{Ekf, SigmaScheme, SquareRootUkf, Ukf};
 
 pub use self::output::{OUTAGE_COLUMNS, STATE_COLUMNS, UPDATE_COLUMNS};
 pub use self::report::{
-    AidedRun, AidedSummary, CountSummary, EpochError, NisSummary, OdometerScaleSummary, Scores,
-    StartSummary, StillSummary,
+    AidedRun, AidedSummary, CountSummary, EpochError, GyroMeanSummary, NisSummary,
+    OdometerScaleSummary, Scores, StartSummary, StillSummary,
 };
 use self::run::run;
 use super::LogRunError;

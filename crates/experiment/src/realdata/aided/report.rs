@@ -132,6 +132,20 @@ pub struct StartSummary {
     pub yaw_sigma_deg: Option<f64>,
     /// The speed then, m/s.
     pub yaw_speed_mps: Option<f64>,
+    /// With `aided.gyro_bias = "markov"`: the mean the gyro bias relaxes
+    /// to, and when it was taken (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_mean: Option<GyroMeanSummary>,
+}
+
+/// The Gauss–Markov gyro bias's mean (`aided.gyro_bias = "markov"`).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct GyroMeanSummary {
+    /// Relative time it was taken (the heading known, the fine alignment
+    /// over), s.
+    pub t_s: f64,
+    /// The mean, °/s.
+    pub dps: [f64; 3],
 }
 
 /// Update counts.

@@ -13,8 +13,8 @@ use super::input;
 use super::inputs::{self, Clock, Epoch};
 use super::motion;
 use super::report::{
-    AidedRun, AidedSummary, CountSummary, EpochError, EpochResult, OdometerScaleSummary,
-    StartSummary, StillSummary, score,
+    AidedRun, AidedSummary, CountSummary, EpochError, EpochResult, GyroMeanSummary,
+    OdometerScaleSummary, StartSummary, StillSummary, score,
 };
 use super::runner::{Runner, Standing};
 use super::sampler::{self, Sampler};
@@ -85,7 +85,7 @@ where
         start_state::<D>(earth, af, &inp.epochs, start_idx, &pre, method)?;
     let yaw0 = x0.nav.euler().yaw;
     let filter = make(x0, p0).map_err(|e| input(format!("the filter could not start: {e}")))?;
-    let mut nav = Navigator::<F, D>::new(
+    let nav = Navigator::<F, D>::new(
         filter,
         earth.mechanization,
         af.noise,
@@ -93,10 +93,11 @@ where
         t_start,
         dt,
     );
+    let mut r = Runner::new(earth, af, &inp.epochs, nav, clock, truth, dt);
     if earth.start_mode.gyro_bias_markov {
         match method {
-            // The turn-on gyro bias the standing period measured.
-            Method::Align { .. } => nav.set_gyro_bias_mean(Some(x0.bg)),
+            // The turn-on gyro bias the standing period measures.
+            Method::Align { .. } => r.gyro_mean_pending = true,
             _ => warnings.push(format!(
                 "aided.gyro_bias = \"markov\" needs the turn-on gyro bias of a standing \
                  alignment; the {} start has none, so the bias is held",
@@ -104,7 +105,6 @@ where
             )),
         }
     }
-    let mut r = Runner::new(earth, af, &inp.epochs, nav, clock, truth, dt);
     r.rate_imu = rate_imu;
     configure(&mut r, method, heading, &found, (start_idx, yaw0));
     r.epoch(start_idx, true)?;
@@ -119,7 +119,11 @@ where
         st
     });
     let smoothed = smooth_outputs(&mut r, earth)?;
-    let start = start_summary(&method, &clock, t_start, static_s, &found, heading, r.yaw);
+    let mut start = start_summary(&method, &clock, t_start, static_s, &found, heading, r.yaw);
+    start.gyro_bias_mean = r.gyro_mean.map(|(t_s, b)| GyroMeanSummary {
+        t_s,
+        dps: b.map(f64::to_degrees).into(),
+    });
     let done = Done {
         counts: counts(r.nav.counts(), &r, still.as_ref(), start_idx),
         smoother_nodes: r.nav.filter().nodes(),

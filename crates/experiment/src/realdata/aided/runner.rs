@@ -5,7 +5,8 @@ use nalgebra::{Matrix2, Vector3};
 use sins_aided::constraints::{NonHolonomic, Odometer, ZeroRate, ZeroVelocity};
 use sins_aided::init::{horizontal_earth_rate, reset_heading};
 use sins_aided::odometer::OdometerScale;
-use sins_aided::{GnssPosition, GnssVelocity, InsProcess, InsState, Navigator};
+use sins_aided::state::idx;
+use sins_aided::{GnssPosition, GnssVelocity, GyroMean, InsProcess, InsState, Navigator};
 use sins_logs::csv::CsvText;
 use sins_logs::gnss::Quality;
 use sins_logs::nav::COLUMNS;
@@ -144,6 +145,11 @@ pub(super) struct Runner<'a, F, const D: usize> {
     /// Odometer readings seen at the odometer's rate.
     pub(super) odo_readings: u64,
     pub(super) gate1: f64,
+    /// `aided.gyro_bias = "markov"` after a standing alignment: the gyro
+    /// bias's mean is still to be taken ([`Self::settle_gyro_mean`]).
+    pub(super) gyro_mean_pending: bool,
+    /// When it was taken (relative s) and the mean, rad/s.
+    pub(super) gyro_mean: Option<(f64, Vector3<f64>)>,
 }
 
 /// The random walk of the odometer's scale factor, per second (its σ grows
@@ -227,7 +233,26 @@ where
             odo_calibrated_fix: f64::NEG_INFINITY,
             odo_readings: 0,
             gate1: gate(1.0),
+            gyro_mean_pending: false,
+            gyro_mean: None,
         }
+    }
+
+    /// Takes the Gauss–Markov gyro bias's mean, once: the bias estimate as
+    /// the alignment left it — after the heading is known (its reset
+    /// takes the heading's Earth rate out of the bias) and the fine
+    /// alignment is over — with the filter's variance of it then.
+    fn settle_gyro_mean(&mut self, t: f64) {
+        if !self.gyro_mean_pending || !self.yaw_known || t <= self.fine_until {
+            return;
+        }
+        let bias = self.nav.state().bg;
+        let p = self.nav.covariance();
+        let variance = Vector3::from_fn(|k, _| p[(idx::BG + k, idx::BG + k)]);
+        self.nav
+            .set_gyro_bias_mean(Some(GyroMean { bias, variance }));
+        self.gyro_mean = Some((t, bias));
+        self.gyro_mean_pending = false;
     }
 
     /// Epoch `k` with the filter at its time; `first`: the start epoch.
@@ -405,6 +430,7 @@ where
         odo: Option<f64>,
     ) -> Result<(), LogRunError> {
         self.samples += 1;
+        self.settle_gyro_mean(t_k - inc.dt);
         if let Some(s) = self.standing.as_mut() {
             s.turned += inc.dtheta.z;
         }

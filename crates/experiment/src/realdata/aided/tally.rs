@@ -94,6 +94,7 @@ pub(super) fn start_summary(
         yaw_deg: yaw.map(|y| y.1.to_degrees()),
         yaw_sigma_deg: yaw.map(|y| y.2.to_degrees()),
         yaw_speed_mps: yaw.map(|y| y.3),
+        gyro_bias_mean: None,
     }
 }
 

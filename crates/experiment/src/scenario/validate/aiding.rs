@@ -400,8 +400,8 @@ pub(super) fn aided_filter(
     if matches!(spec.aided.gyro_bias.get(), Ok(GyroBiasName::Markov)) && !in_run {
         p.push(
             "aided.gyro_bias",
-            "\"markov\" needs the gyros' in-run Gauss–Markov process \
-             (sensor.gyro bias_instability with bias_instability_tau_s)",
+            "\"markov\" needs the gyros' in-run Gauss–Markov process: \
+             sensor.gyro.bias_instability_<unit> above 0 and bias_instability_tau_s",
         );
     }
     Some(AidedFilter {
