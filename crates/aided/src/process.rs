@@ -249,16 +249,11 @@ impl InsProcess<'_> {
         put(idx::PSI, idx::V, &nb.pv);
         put(idx::PSI, idx::PSI, &-skew(&w_in));
         put(idx::PSI, idx::BG, &-(cbn * dg));
-        // δḃ = w_b: no deterministic part (see the module docs), unless the
-        // gyro bias is a Gauss–Markov process around a known mean (below).
+        // δḃ = w_b: no deterministic part (see the module docs); a
+        // Gauss–Markov gyro bias's −δb/T enters Φ exactly ([`Self::phi`]).
         if D > idx::SA {
             put(idx::V, idx::SA, &(cbn * da * Matrix3::from_diagonal(&f)));
             put(idx::PSI, idx::SG, &-(cbn * dg * Matrix3::from_diagonal(&w)));
-        }
-        if let Some((_, tau)) = self.gyro_markov() {
-            for k in 0..3 {
-                m[(idx::BG + k, idx::BG + k)] = -1.0 / tau;
-            }
         }
         m
     }
@@ -291,8 +286,8 @@ impl InsProcess<'_> {
     fn phi<const D: usize>(&self, x: &InsState, dt: f64) -> SMatrix<f64, D, D> {
         let mut phi = SMatrix::<f64, D, D>::identity() + self.f_matrix::<D>(x) * dt;
         if let Some((_, tau)) = self.gyro_markov() {
-            // Exact, as the propagation: 1 − Δt/T would turn negative for
-            // a step (an IMU gap) longer than T.
+            // F_bb = −I/T, taken exactly as the propagation does: 1 − Δt/T
+            // would turn negative for a step (an IMU gap) longer than T.
             for k in 0..3 {
                 phi[(idx::BG + k, idx::BG + k)] = (-dt / tau).exp();
             }

@@ -70,6 +70,24 @@ fn raw_increment(dt: f64) -> Increment {
     }
 }
 
+/// The process of one interval `raw` from `x` (its previous increment that
+/// of `x` itself).
+fn process_at<'a>(
+    mech: &'a Mechanization,
+    noise: &'a ImuNoise,
+    x: &InsState,
+    raw: Increment,
+    gyro_mean: Option<GyroMean>,
+) -> InsProcess<'a> {
+    InsProcess {
+        mech,
+        noise,
+        raw,
+        prev: x.compensate(&raw),
+        gyro_mean,
+    }
+}
+
 #[test]
 fn phi_matches_the_full_models_derivative() {
     // local(f(x), f(x ⊞ ε e_j)) / ε against Φ e_j, column by column.
@@ -78,13 +96,7 @@ fn phi_matches_the_full_models_derivative() {
     let n = noise();
     let x = state();
     let raw = raw_increment(dt);
-    let p = InsProcess {
-        mech: &mech,
-        noise: &n,
-        raw,
-        prev: x.compensate(&raw),
-        gyro_mean: None,
-    };
+    let p = process_at(&mech, &n, &x, raw, None);
     let phi: SMatrix<f64, 21, 21> = Process::<InsState, 21>::jacobian(&p, &x, dt).unwrap();
     let fx = Process::<InsState, 21>::propagate(&p, &x, dt);
     let scale = [
@@ -135,13 +147,7 @@ fn a_gauss_markov_gyro_bias_relaxes_to_its_mean_in_the_model_and_in_phi() {
     let x = state();
     for dt in [0.01, 3.0] {
         let raw = raw_increment(dt);
-        let p = InsProcess {
-            mech: &mech,
-            noise: &n,
-            raw,
-            prev: x.compensate(&raw),
-            gyro_mean: Some(gm),
-        };
+        let p = process_at(&mech, &n, &x, raw, Some(gm));
         let fx = Process::<InsState, 15>::propagate(&p, &x, dt);
         let a = (-dt / tau).exp();
         for k in 0..3 {
@@ -211,13 +217,7 @@ fn a_gauss_markov_gyro_bias_reaches_its_steady_variance() {
         let mut f = Ekf::new(x0, p0).unwrap();
         let raw = raw_increment(dt);
         for _ in 0..2000 {
-            let p = InsProcess {
-                mech: &mech,
-                noise: &n,
-                raw,
-                prev: f.state().compensate(&raw),
-                gyro_mean: mean,
-            };
+            let p = process_at(&mech, &n, f.state(), raw, mean);
             f.predict(&p, dt).unwrap();
         }
         (f.state().bg, f.covariance()[(idx::BG, idx::BG)])
@@ -522,13 +522,7 @@ fn the_ekf_and_the_ukf_propagate_the_same_covariance() {
         n: &ImuNoise,
         raw: Increment,
     ) {
-        let p = InsProcess {
-            mech,
-            noise: n,
-            raw,
-            prev: f.state().compensate(&raw),
-            gyro_mean: None,
-        };
+        let p = process_at(mech, n, f.state(), raw, None);
         f.predict(&p, raw.dt).unwrap();
     }
     for _ in 0..6000 {

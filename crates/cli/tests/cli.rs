@@ -1441,14 +1441,18 @@ fn set_overrides_any_value_and_the_resolved_scenario_reruns_the_same() {
         std::fs::read(out.join("rms.csv")).unwrap(),
         std::fs::read(again.join("rms.csv")).unwrap()
     );
-    // A bad assignment or key is an error naming it.
-    for bad in ["noequals", "bogus=1"] {
+    // `sins check` with one bad --set: exit 2 and its message.
+    let refused = |bad: &str| {
         let o = sins()
             .args(["check", sc.to_str().unwrap(), "--set", bad])
             .output()
             .unwrap();
         assert_eq!(o.status.code(), Some(2));
-        let err = String::from_utf8_lossy(&o.stderr);
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    // A bad assignment or key is an error naming it.
+    for bad in ["noequals", "bogus=1"] {
+        let err = refused(bad);
         assert!(err.contains(bad.split('=').next().unwrap()), "{err}");
     }
     // An assignment the schema refuses is blamed on the --set, not on the
@@ -1457,12 +1461,7 @@ fn set_overrides_any_value_and_the_resolved_scenario_reruns_the_same() {
         ("bogus.key=1", "unknown field `bogus`"),
         ("output.decimation=\"ten\"", "output.decimation"),
     ] {
-        let o = sins()
-            .args(["check", sc.to_str().unwrap(), "--set", bad])
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(2));
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = refused(bad);
         assert!(
             err.starts_with(&format!("error: --set {}", bad.split('=').next().unwrap()))
                 && err.contains(says)
