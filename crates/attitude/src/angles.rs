@@ -86,6 +86,33 @@ pub fn error_angle_to_inverse(q_est: &Quaternion<f64>, q_true_inv: &Quaternion<f
     2.0 * d.imag().norm().atan2(d.w.abs())
 }
 
+/// An angle in degrees wrapped to `(−180°, 180°]`, exactly: the result is
+/// `d − 360 k` for the integer `k` that puts it in range, with no rounding
+/// (`d ∓ 360` is exact for `180 ≤ |d| < 540` by Sterbenz's lemma, and
+/// `d % 360` is exact). A wrap through `rem_euclid` rounds `d + 360` to
+/// the spacing of numbers near 360 (5.7e-14) and so loses the low digits
+/// of a small negative `d` (`−1e-5 → −9.999999974752427e-6`). `NaN` and
+/// infinities give `NaN`.
+///
+/// ```
+/// use sins_attitude::wrap_deg;
+/// assert_eq!(wrap_deg(350.0), -10.0);
+/// assert_eq!(wrap_deg(-180.0), 180.0);
+/// assert_eq!(wrap_deg(-1e-5), -1e-5);
+/// assert_eq!(wrap_deg(1085.0), 5.0);
+/// ```
+#[must_use]
+pub fn wrap_deg(d: f64) -> f64 {
+    let d = if d.abs() < 540.0 { d } else { d % 360.0 };
+    if d > 180.0 {
+        d - 360.0
+    } else if d <= -180.0 {
+        d + 360.0
+    } else {
+        d
+    }
+}
+
 /// Euler–Krylov angles in radians: yaw `ψ` about the down axis, then pitch
 /// `θ` about the new right axis, then roll `φ` about the new forward axis;
 /// `C = R_z(ψ) R_y(θ) R_x(φ)` maps body → navigation.

@@ -109,6 +109,7 @@ mod step;
 
 pub use angles::{
     EulerAngles, error_angle, error_angle_to_inverse, exp_rotation_vector, log_rotation_vector,
+    wrap_deg,
 };
 pub use kinematics::{
     dcm, from_scalar_first, kinematics, omega, rotate, rotate_dcm, to_scalar_first,

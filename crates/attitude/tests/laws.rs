@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use sins_attitude::{
     EulerAngles, dcm, error_angle, error_angle_to_inverse, exact_step, exp_rotation_vector,
     from_scalar_first, kinematics, log_rotation_vector, omega, rk4_step, rk4_step_staged, rotate,
-    rotate_dcm, to_scalar_first,
+    rotate_dcm, to_scalar_first, wrap_deg,
 };
 
 fn unit_quat() -> impl Strategy<Value = Quaternion<f64>> {
@@ -426,4 +426,34 @@ proptest! {
         let m = dcm(&a);
         prop_assert_eq!([m[(0, 0)], m[(0, 1)], m[(2, 1)]], [ca[0][0], ca[0][1], ca[2][1]]);
     }
+}
+
+proptest! {
+    /// `wrap_deg(d)` is `d − 360 k` exactly, inside `(−180°, 180°]`: the
+    /// difference `d − w` (checked error-free by the two-sum) is a whole
+    /// number of turns.
+    #[test]
+    fn wrap_deg_is_exact_and_in_range(d in -1e5f64..1e5, tiny in -1e-3f64..1e-3) {
+        for d in [d, tiny, tiny - 360.0, tiny + 720.0] {
+            let w = wrap_deg(d);
+            prop_assert!(w > -180.0 && w <= 180.0, "{d} → {w}");
+            let s = d - w;
+            let bb = s - d;
+            let err = (d - (s - bb)) + (-w - bb);
+            prop_assert_eq!(err, 0.0, "{} − {} is not exact", d, w);
+            prop_assert_eq!(s % 360.0, 0.0, "{} → {}", d, w);
+        }
+    }
+}
+
+#[test]
+fn wrap_deg_keeps_small_negative_angles_whole() {
+    for d in [-1e-5, -1e-300, -f64::MIN_POSITIVE, -179.999_999_999_999_97] {
+        assert_eq!(wrap_deg(d), d);
+    }
+    assert_eq!(wrap_deg(-180.0), 180.0);
+    assert_eq!(wrap_deg(180.0), 180.0);
+    assert_eq!(wrap_deg(540.0), 180.0);
+    assert_eq!(wrap_deg(-540.0), 180.0);
+    assert!(wrap_deg(f64::NAN).is_nan() && wrap_deg(f64::INFINITY).is_nan());
 }

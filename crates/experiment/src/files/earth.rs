@@ -3,6 +3,7 @@
 
 use nalgebra::Vector3;
 use rand_distr::{Distribution, StandardNormal};
+use sins_attitude::wrap_deg;
 use sins_logs::csv::CsvText;
 use sins_logs::imu::{INCREMENT_COLUMNS, ImuKind, RATE_COLUMNS};
 use sins_logs::truth;
@@ -18,13 +19,6 @@ pub const GNSS_COLUMNS: [&str; 14] = [
     "t", "t_gps_s", "lat_deg", "lon_deg", "h_m", "vn_mps", "ve_mps", "vd_mps", "sn_m", "se_m",
     "sd_m", "svn_mps", "sve_mps", "svd_mps",
 ];
-
-/// A yaw angle in degrees wrapped to (−180, 180].
-#[must_use]
-pub fn wrap_deg(a: f64) -> f64 {
-    let w = a.rem_euclid(360.0);
-    if w > 180.0 { w - 360.0 } else { w }
-}
 
 /// What `simulate` writes in Earth mode.
 #[derive(Clone, Debug, PartialEq)]

@@ -2,7 +2,7 @@
 //! statistics, and the observer hooks that see it.
 
 use nalgebra::{SVector, UnitQuaternion, Vector3};
-use sins_attitude::{EulerAngles, error_angle_to_inverse};
+use sins_attitude::{EulerAngles, error_angle_to_inverse, wrap_deg};
 use sins_strapdown::NavState;
 use sins_strapdown::paper::Estimate;
 use sins_ukf::consistency::nees_nested;
@@ -104,12 +104,6 @@ pub(crate) fn euler(q: &nalgebra::Quaternion<f64>) -> EulerAngles {
 pub(crate) fn pos_vel_error(est: &Estimate, truth: &NavState) -> SVector<f64, 6> {
     let (er, ev) = (est.nav.r - truth.r, est.nav.v - truth.v);
     SVector::<f64, 6>::new(er.x, er.y, er.z, ev.x, ev.y, ev.z)
-}
-
-/// `a − b` wrapped to (−180°, 180°].
-fn wrap_deg(d: f64) -> f64 {
-    let w = d.rem_euclid(360.0);
-    if w > 180.0 { w - 360.0 } else { w }
 }
 
 impl Metrics {

@@ -28,7 +28,7 @@ use sins_imu::ImuModel;
 use sins_logs::imu::{ImuKind, ImuRecord};
 
 use super::LogRunError;
-use crate::files::earth::wrap_deg;
+use sins_attitude::wrap_deg;
 
 /// What to align.
 #[derive(Clone, Copy, Debug)]

@@ -21,9 +21,9 @@ use sins_logs::nav::{COLUMNS, ERROR_COLUMNS};
 use sins_logs::truth::{TruthReader, TruthRecord};
 use sins_strapdown::mechanization::wgs84::{EarthNav, Increment, Mechanization};
 
-use crate::files::earth::wrap_deg;
 use crate::monte_carlo::earth::increment_of;
 use crate::scenario::EarthSettings;
+use sins_attitude::wrap_deg;
 
 /// Why a log run could not run.
 #[derive(Debug, thiserror::Error)]

@@ -8,7 +8,7 @@ use sins_logs::csv::CsvText;
 use sins_ukf::{Cov, Update};
 
 use super::inputs::Clock;
-use crate::files::earth::wrap_deg;
+use sins_attitude::wrap_deg;
 
 /// The outages file's header.
 pub const OUTAGE_COLUMNS: [&str; 10] = [

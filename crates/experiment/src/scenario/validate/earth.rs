@@ -42,40 +42,8 @@ pub(in crate::scenario) fn earth(
         return None;
     }
     let aided = aided_filter(spec, filter, sensor, p, warnings);
-    for (k, v) in [
-        ("earth.initial_position_sigma_m", e.initial_position_sigma_m),
-        (
-            "earth.initial_velocity_sigma_mps",
-            e.initial_velocity_sigma_mps,
-        ),
-        (
-            "earth.initial_attitude_sigma_deg",
-            e.initial_attitude_sigma_deg,
-        ),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            p.push(k, format!("must be finite and ≥ 0, got {v}"));
-        }
-    }
-    let m = &spec.motion;
-    let ok = p.finite("motion.lat_deg", &[m.lat_deg])
-        & p.finite("motion.lon_deg", &[m.lon_deg])
-        & p.finite("motion.h_m", &[m.h_m])
-        & p.finite("motion.velocity_body_mps", &m.velocity_body_mps)
-        & p.finite("motion.roll_deg", &[m.roll_deg, m.pitch_deg, m.yaw_deg])
-        & p.finite("motion.start_gps_s", &[m.start_gps_s]);
-    if ok && !(-90.0..=90.0).contains(&m.lat_deg) {
-        p.push(
-            "motion.lat_deg",
-            format!("must be in [−90, 90], got {}", m.lat_deg),
-        );
-    }
-    if ok && !(-1.0e4..=1.0e6).contains(&m.h_m) {
-        p.push(
-            "motion.h_m",
-            format!("must be between −10 km and 1000 km, got {} m", m.h_m),
-        );
-    }
+    let initial_sigma = initial_sigma(spec, p);
+    let start = motion_start(spec, p);
     let profile = motion_profile(spec, p);
     let imu = &spec.imu;
     p.finite("imu.mount_rpy_deg", &imu.mount_rpy_deg);
@@ -97,11 +65,7 @@ pub(in crate::scenario) fn earth(
         ));
     }
     Some(EarthSettings {
-        start: MotionStart {
-            pos: Geodetic::from_degrees(m.lat_deg, m.lon_deg, m.h_m),
-            velocity_body: Vector3::from(m.velocity_body_mps),
-            roll_pitch_yaw: Vector3::new(m.roll_deg, m.pitch_deg, m.yaw_deg).map(f64::to_radians),
-        },
+        start,
         profile: profile?,
         mechanization: Mechanization {
             vertical,
@@ -110,12 +74,8 @@ pub(in crate::scenario) fn earth(
         output,
         mount,
         time_offset_s: imu.time_offset_s,
-        start_gps_s: m.start_gps_s,
-        initial_sigma: [
-            e.initial_position_sigma_m,
-            e.initial_velocity_sigma_mps,
-            e.initial_attitude_sigma_deg.to_radians(),
-        ],
+        start_gps_s: spec.motion.start_gps_s,
+        initial_sigma,
         lever_arm,
         gnss,
         aiding,
@@ -124,6 +84,61 @@ pub(in crate::scenario) fn earth(
         filter: aided,
         constraints,
     })
+}
+
+/// `[earth]`'s initial σ of position (m), velocity (m/s) and attitude
+/// (taken to rad), each finite and ≥ 0.
+fn initial_sigma(spec: &ScenarioSpec, p: &mut Problems) -> [f64; 3] {
+    let e = &spec.earth;
+    for (k, v) in [
+        ("earth.initial_position_sigma_m", e.initial_position_sigma_m),
+        (
+            "earth.initial_velocity_sigma_mps",
+            e.initial_velocity_sigma_mps,
+        ),
+        (
+            "earth.initial_attitude_sigma_deg",
+            e.initial_attitude_sigma_deg,
+        ),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            p.push(k, format!("must be finite and ≥ 0, got {v}"));
+        }
+    }
+    [
+        e.initial_position_sigma_m,
+        e.initial_velocity_sigma_mps,
+        e.initial_attitude_sigma_deg.to_radians(),
+    ]
+}
+
+/// The truth's start, `[motion]`'s position, body velocity and attitude,
+/// checked (finite, latitude in [−90°, 90°], height within −10 km…1000 km).
+fn motion_start(spec: &ScenarioSpec, p: &mut Problems) -> MotionStart {
+    let m = &spec.motion;
+    let ok = p.finite("motion.lat_deg", &[m.lat_deg])
+        & p.finite("motion.lon_deg", &[m.lon_deg])
+        & p.finite("motion.h_m", &[m.h_m])
+        & p.finite("motion.velocity_body_mps", &m.velocity_body_mps)
+        & p.finite("motion.roll_deg", &[m.roll_deg, m.pitch_deg, m.yaw_deg])
+        & p.finite("motion.start_gps_s", &[m.start_gps_s]);
+    if ok && !(-90.0..=90.0).contains(&m.lat_deg) {
+        p.push(
+            "motion.lat_deg",
+            format!("must be in [−90, 90], got {}", m.lat_deg),
+        );
+    }
+    if ok && !(-1.0e4..=1.0e6).contains(&m.h_m) {
+        p.push(
+            "motion.h_m",
+            format!("must be between −10 km and 1000 km, got {} m", m.h_m),
+        );
+    }
+    MotionStart {
+        pos: Geodetic::from_degrees(m.lat_deg, m.lon_deg, m.h_m),
+        velocity_body: Vector3::from(m.velocity_body_mps),
+        roll_pitch_yaw: Vector3::new(m.roll_deg, m.pitch_deg, m.yaw_deg).map(f64::to_radians),
+    }
 }
 
 /// The Earth-mode truth's motion profile: `[motion]` segments, checked.
