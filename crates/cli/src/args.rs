@@ -216,6 +216,35 @@ pub(crate) enum Command {
         #[arg(long, default_value_t = 5.0)]
         max_yaw_sigma_deg: f64,
     },
+    /// Calibration by innovations over a log: the aided scenario run with
+    /// every GNSS epoch (no outage) once per value of one numeric setting
+    /// (default imu.time_offset_s, the IMU–GNSS timing), and the value whose
+    /// mean NIS is smallest, refined by a parabola through its neighbours:
+    /// DIR/calibration.csv (a row per value) and DIR/calibration.json.
+    Calibrate {
+        /// The scenario file (Earth mode, an aided filter, `[log]`).
+        scenario: PathBuf,
+        /// The dotted key to scan (gnss.velocity_latency_s with --by
+        /// velocity; any numeric setting).
+        #[arg(long, default_value = "imu.time_offset_s")]
+        key: String,
+        /// The values: a list `-0.3,-0.2,-0.1` or a range FROM:TO:STEP
+        /// (`-0.4:0.0:0.025`).
+        #[arg(long, allow_hyphen_values = true)]
+        values: String,
+        /// Which innovations judge: the position updates' or the
+        /// velocity updates'.
+        #[arg(long, default_value = "position", value_parser = ["position", "velocity"])]
+        by: String,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Set a scenario value, KEY=VALUE with VALUE as TOML (`0.1`,
+        /// `"heun"`, `[1, 2, 3]`; a bare word is a string); repeatable,
+        /// applied over the file and its base chain.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Figures of a `run` result: DIR/rms.png and .svg (RMS of position per
     /// axis and 3-D, velocity and attitude against time, each with the
     /// filter's mean σ where the run had a filter) and, when the run

@@ -13,6 +13,7 @@ use clap::Parser;
 use sins_experiment::{Scenario, realdata};
 
 mod args;
+mod calibrate;
 mod common;
 mod logs;
 mod montecarlo;
@@ -66,6 +67,21 @@ fn main() -> ExitCode {
             &set,
         )),
         c @ Command::Align { .. } => done(align(c)),
+        Command::Calibrate {
+            scenario,
+            key,
+            values,
+            by,
+            out,
+            set,
+        } => done(calibrate::calibrate_cmd(&calibrate::CalibrateArgs {
+            scenario: &scenario,
+            key: &key,
+            values: &values,
+            by: &by,
+            out: &out,
+            set: &set,
+        })),
         Command::Allan { imu, out } => done(allan_cmd(&imu, &out)),
         Command::Sensors { name } => done(sensors_cmd(name.as_deref())),
         Command::Plot { dir, out } => done(plot_cmd(&dir, out.as_deref().unwrap_or(&dir))),

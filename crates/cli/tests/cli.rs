@@ -857,6 +857,62 @@ fn navigate_smooth_writes_the_forward_solution_beside_the_smoothed_one() {
 }
 
 #[test]
+fn calibrate_finds_the_drives_imu_timing_and_writes_its_table() {
+    let d = tmp("calibrate");
+    let out = sins()
+        .args([
+            "calibrate",
+            &repo("configs/real/drive_0708.toml"),
+            "--values=-0.25:-0.15:0.05",
+            "--out",
+            d.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("best imu.time_offset_s = -0.2 "),
+        "{stdout}"
+    );
+    let (h, rows) = read_csv(&d.join("calibration.csv"));
+    assert_eq!(h[0], "value");
+    assert_eq!(
+        rows.iter().map(|r| r[0]).collect::<Vec<_>>(),
+        [-0.25, -0.2, -0.15]
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("calibration.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["best"], -0.2);
+    let r = j["refined"].as_f64().unwrap();
+    assert!((-0.25..-0.15).contains(&r), "{r}");
+    // Bad values: exit 2 naming the option, nothing written.
+    let bad = tmp("calibrate-bad");
+    let out = sins()
+        .args([
+            "calibrate",
+            &repo("configs/real/drive_0708.toml"),
+            "--values=0.1:0:0.05",
+            "--out",
+            bad.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--values") && err.contains("below FROM"),
+        "{err}"
+    );
+    assert!(!bad.join("calibration.csv").exists());
+}
+
+#[test]
 fn job_size_is_bounded_by_the_limits_and_check_says_the_work() {
     let d = tmp("limits");
     for (text, want) in [

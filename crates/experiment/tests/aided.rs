@@ -1327,3 +1327,82 @@ fn a_late_gnss_velocity_is_consistent_only_with_its_latency_declared() {
         undeclared.counts.velocity_rejected
     );
 }
+
+#[test]
+fn calibrating_the_timing_finds_the_simulated_drives_zero_offset() {
+    use sins_experiment::realdata::calibrate::{Judge, ScanError, scan};
+    use sins_experiment::scenario::Overrides;
+    let dir = temp("calibrate");
+    simulate_into(&dir.0);
+    let path = dir.0.join("aided.toml");
+    std::fs::write(&path, aided_text("ekf", "")).unwrap();
+    // The simulated IMU and GNSS share one clock: offset 0. A timing error
+    // of δt puts the GNSS position v δt along the track (v up to 12 m/s,
+    // against σ of a few cm), so the mean position NIS must rise on both
+    // sides of 0 on a grid of 40 ms.
+    let values = [0.08, -0.04, 0.0, 0.04, -0.08];
+    let s = scan(
+        &path,
+        &Overrides::none(),
+        "imu.time_offset_s",
+        &values,
+        Judge::Position,
+    )
+    .unwrap();
+    let got: Vec<f64> = s.points.iter().map(|p| p.value).collect();
+    assert_eq!(got, [-0.08, -0.04, 0.0, 0.04, 0.08], "ascending");
+    let nis: Vec<f64> = s
+        .points
+        .iter()
+        .map(|p| p.outcome.as_ref().unwrap().position_nis_mean)
+        .collect();
+    eprintln!("position NIS means {nis:?}, refined {:?}", s.refined);
+    assert_eq!(s.best, Some(2), "{nis:?}");
+    assert!(nis[0] > nis[1] && nis[4] > nis[3], "{nis:?}");
+    let r = s.refined.unwrap();
+    assert!(r.abs() < 0.005, "refined {r}");
+    // Not an aided scenario, an unknown key: refused, naming what is wrong.
+    let paper = dir.0.join("paper.toml");
+    std::fs::write(&paper, "dt_s = 0.01\nduration_s = 1.0\n").unwrap();
+    let e = scan(
+        &paper,
+        &Overrides::none(),
+        "imu.time_offset_s",
+        &[0.0],
+        Judge::Position,
+    )
+    .unwrap_err();
+    assert!(matches!(e, ScanError::NotAided(_)), "{e}");
+    let e = scan(
+        &path,
+        &Overrides::none(),
+        "imu.time_ofset_s",
+        &[0.0],
+        Judge::Position,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("imu.time_ofset_s"), "{e}");
+    assert!(
+        scan(
+            &path,
+            &Overrides::none(),
+            "imu.time_offset_s",
+            &[],
+            Judge::Position
+        )
+        .is_err()
+    );
+    // A later value the scenario refuses is kept with its error, judged last.
+    let s = scan(
+        &path,
+        &Overrides::none(),
+        "gnss.gate_probability",
+        &[0.999, 2.0],
+        Judge::Position,
+    )
+    .unwrap();
+    assert_eq!(s.best, Some(0));
+    let e = s.points[1].outcome.as_ref().unwrap_err();
+    assert!(e.contains("gnss.gate_probability"), "{e}");
+}

@@ -91,6 +91,31 @@ fn commands_that_must_fail(lab: &mut Lab) {
         ),
         ("allan without --out", vec!["allan", "/dev/null"]),
         (
+            "calibrate without --values",
+            vec!["calibrate", "/dev/null", "--out", "x"],
+        ),
+        (
+            "calibrate --values 0:1:0",
+            vec!["calibrate", "/dev/null", "--values", "0:1:0", "--out", "x"],
+        ),
+        (
+            "calibrate of a scenario that is not aided",
+            vec!["calibrate", "/dev/null", "--values", "0", "--out", "x"],
+        ),
+        (
+            "calibrate --by bogus",
+            vec![
+                "calibrate",
+                "/dev/null",
+                "--values",
+                "0",
+                "--by",
+                "bogus",
+                "--out",
+                "x",
+            ],
+        ),
+        (
             "plot of a directory without a result",
             vec!["plot", "/nonexistent-sins-dir"],
         ),

@@ -77,6 +77,8 @@ pub mod kind {
     pub const ALIGN: &[&str] = &["alignment.json"];
     /// `sins allan`.
     pub const ALLAN: &[&str] = &["adev.csv", "sensor.toml"];
+    /// `sins calibrate`.
+    pub const CALIBRATE: &[&str] = &["calibration.csv", "calibration.json"];
 }
 
 /// A result being written: its files are staged in a fresh private

@@ -11,6 +11,7 @@ use std::path::Path;
 
 pub mod aided;
 pub mod align;
+pub mod calibrate;
 
 use nalgebra::Vector3;
 use sins_attitude::{EulerAngles, error_angle};

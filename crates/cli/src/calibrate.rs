@@ -1,0 +1,152 @@
+//! `sins calibrate`: one setting scanned by the innovations of the aided
+//! filter ([`sins_experiment::realdata::calibrate`]).
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+
+use sins_experiment::files::output;
+use sins_experiment::realdata::calibrate::{Judge, Scan, ScanError, parse_values, scan};
+
+use crate::common::{commit, interrupted, overrides, put, stage};
+
+/// The arguments of `sins calibrate`.
+pub(crate) struct CalibrateArgs<'a> {
+    pub scenario: &'a Path,
+    pub key: &'a str,
+    pub values: &'a str,
+    pub by: &'a str,
+    pub out: &'a Path,
+    pub set: &'a [String],
+}
+
+pub(crate) fn calibrate_cmd(a: &CalibrateArgs<'_>) -> Result<(), ExitCode> {
+    let fail = |m: String| {
+        eprintln!("error: {m}");
+        ExitCode::from(2)
+    };
+    let values = parse_values(a.values).map_err(|m| fail(format!("--values: {m}")))?;
+    let judge = if a.by == "velocity" {
+        Judge::Velocity
+    } else {
+        Judge::Position
+    };
+    let o = overrides(a.set)?;
+    // Staged first: an output directory that cannot be written is said before
+    // the runs, not after.
+    let mut dir = stage(a.out, output::kind::CALIBRATE)?;
+    eprintln!(
+        "calibrating {} over {} value(s), every GNSS epoch, judged by the {} NIS",
+        a.key,
+        values.len(),
+        judge.name()
+    );
+    let s = scan(a.scenario, &o, a.key, &values, judge).map_err(|e| match e {
+        ScanError::Values(m) => fail(format!("--values: {m}")),
+        ScanError::Interrupted { .. } => interrupted(a.out),
+        e @ ScanError::Key { .. } => fail(format!("--key {e}")),
+        e => fail(e.to_string()),
+    })?;
+    for p in &s.points {
+        if let Err(e) = &p.outcome {
+            eprintln!("warning: {} = {}: {e}", s.key, p.value);
+        }
+    }
+    let csv = table(&s);
+    print!("{csv}");
+    let Some(best) = s.best else {
+        return Err(fail(format!(
+            "no value of {} gave a run with a finite {} NIS",
+            s.key,
+            judge.name()
+        )));
+    };
+    let v = s.points[best].value;
+    match s.refined {
+        Some(r) => println!(
+            "best {} = {v} (smallest mean {} NIS); the parabola through its neighbours has its \
+             minimum at {r:.6}",
+            s.key,
+            judge.name()
+        ),
+        None => println!(
+            "best {} = {v} (smallest mean {} NIS{})",
+            s.key,
+            judge.name(),
+            if s.points.len() > 1 && (best == 0 || best + 1 == s.points.len()) {
+                "; at the end of the values: widen them"
+            } else {
+                ""
+            }
+        ),
+    }
+    put(&mut dir, "calibration.csv", &csv)?;
+    put(&mut dir, "calibration.json", &json(&s, a.scenario))?;
+    commit(dir, a.out)
+}
+
+/// `calibration.csv`: a row per value; a failed run has empty fields.
+fn table(s: &Scan) -> String {
+    let mut t = String::from(
+        "value,position_nis_mean,position_inside_95,velocity_nis_mean,velocity_inside_95,\
+         position_rejected,velocity_rejected\n",
+    );
+    for p in &s.points {
+        match &p.outcome {
+            Ok(i) => {
+                let _ = writeln!(
+                    t,
+                    "{},{},{},{},{},{},{}",
+                    p.value,
+                    i.position_nis_mean,
+                    i.position_inside_95,
+                    i.velocity_nis_mean,
+                    i.velocity_inside_95,
+                    i.position_rejected,
+                    i.velocity_rejected
+                );
+            }
+            Err(_) => {
+                let _ = writeln!(t, "{},,,,,,", p.value);
+            }
+        }
+    }
+    t
+}
+
+/// `calibration.json`: the key, the judge, the best value and its
+/// refinement, and every value's statistics or error.
+fn json(s: &Scan, scenario: &Path) -> String {
+    let num = |x: f64| {
+        if x.is_finite() {
+            serde_json::json!(x)
+        } else {
+            serde_json::Value::Null
+        }
+    };
+    let points: Vec<serde_json::Value> = s
+        .points
+        .iter()
+        .map(|p| match &p.outcome {
+            Ok(i) => serde_json::json!({
+                "value": p.value,
+                "position_nis_mean": num(i.position_nis_mean),
+                "position_inside_95": num(i.position_inside_95),
+                "velocity_nis_mean": num(i.velocity_nis_mean),
+                "velocity_inside_95": num(i.velocity_inside_95),
+                "position_rejected": i.position_rejected,
+                "velocity_rejected": i.velocity_rejected,
+            }),
+            Err(e) => serde_json::json!({ "value": p.value, "error": e }),
+        })
+        .collect();
+    let v = serde_json::json!({
+        "scenario": scenario.display().to_string(),
+        "key": s.key,
+        "by": s.judge.name(),
+        "best": s.best.map(|i| s.points[i].value),
+        "refined": s.refined,
+        "points": points,
+    });
+    serde_json::to_string_pretty(&v).expect("a JSON value serialises") + "\n"
+}
