@@ -224,8 +224,9 @@ pub(crate) enum Command {
     Calibrate {
         /// The scenario file (Earth mode, an aided filter, `[log]`).
         scenario: PathBuf,
-        /// The dotted key to scan (gnss.velocity_latency_s with --by
-        /// velocity; any numeric setting).
+        /// The dotted key to scan: any numeric setting (gnss.velocity_latency_s
+        /// with --by velocity), or one component of an array, KEY[INDEX]
+        /// (`gnss.lever_arm_m[1]`; the others as the scenario has them).
         #[arg(long, default_value = "imu.time_offset_s")]
         key: String,
         /// The values: a list `-0.3,-0.2,-0.1` or a range FROM:TO:STEP

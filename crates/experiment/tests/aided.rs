@@ -1329,7 +1329,7 @@ fn a_late_gnss_velocity_is_consistent_only_with_its_latency_declared() {
 }
 
 #[test]
-fn calibrating_the_timing_finds_the_simulated_drives_zero_offset() {
+fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
     use sins_experiment::realdata::calibrate::{Judge, ScanError, scan};
     use sins_experiment::scenario::Overrides;
     let dir = temp("calibrate");
@@ -1361,6 +1361,36 @@ fn calibrating_the_timing_finds_the_simulated_drives_zero_offset() {
     assert!(nis[0] > nis[1] && nis[4] > nis[3], "{nis:?}");
     let r = s.refined.unwrap();
     assert!(r.abs() < 0.005, "refined {r}");
+    // One component of an array: the antenna's forward lever arm, 0 in the
+    // simulation (seen through the turns: the antenna swings by ω × l).
+    let s = scan(
+        &path,
+        &Overrides::none(),
+        "gnss.lever_arm_m[0]",
+        &[-0.3, -0.15, 0.0, 0.15, 0.3],
+        Judge::Position,
+    )
+    .unwrap();
+    let nis: Vec<f64> = s
+        .points
+        .iter()
+        .map(|p| p.outcome.as_ref().unwrap().position_nis_mean)
+        .collect();
+    eprintln!(
+        "forward lever arm: position NIS means {nis:?}, refined {:?}",
+        s.refined
+    );
+    assert_eq!(s.best, Some(2), "{nis:?}");
+    let e = scan(
+        &path,
+        &Overrides::none(),
+        "gnss.lever_arm_m[3]",
+        &[0.0],
+        Judge::Position,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("3 component(s)"), "{e}");
     // Not an aided scenario, an unknown key: refused, naming what is wrong.
     let paper = dir.0.join("paper.toml");
     std::fs::write(&paper, "dt_s = 0.01\nduration_s = 1.0\n").unwrap();

@@ -9,7 +9,9 @@
 //! innovation squared (NIS) of the position updates rises on either side
 //! of the right offset. The same holds for the latency of a receiver's
 //! velocity (`gnss.velocity_latency_s`, judged by the velocity NIS) and,
-//! more weakly, for a lever arm or a mount angle. No outage is scheduled
+//! more weakly, for a lever arm or a mount angle (one component of an
+//! array key is scanned as `KEY[INDEX]`, `gnss.lever_arm_m[1]`, the others
+//! kept as the scenario has them). No outage is scheduled
 //! (`gnss.outages.length_s = 0`): every epoch is an innovation.
 //!
 //! [`scan`] runs the values in ascending order; the best is the smallest
@@ -155,16 +157,27 @@ pub fn scan(
     }
     values.sort_by(f64::total_cmp);
     values.dedup();
-    let scenario = |v: f64| {
-        let o = overrides
-            .clone()
-            .set("gnss.outages.length_s", 0.0)
-            .set(key, v);
-        Scenario::from_file_with(path, &o)
-    };
     // The scenario as given first, so that its own problems are not put on
     // the key.
-    Scenario::from_file_with(path, &overrides.clone().set("gnss.outages.length_s", 0.0))?;
+    let base =
+        Scenario::from_file_with(path, &overrides.clone().set("gnss.outages.length_s", 0.0))?;
+    let target = Target::of(key, &base).map_err(|message| ScanError::Key {
+        key: key.to_owned(),
+        value: values[0],
+        message,
+    })?;
+    let scenario = |v: f64| {
+        let o = overrides.clone().set("gnss.outages.length_s", 0.0);
+        let o = match &target {
+            Target::Scalar => o.set(key, v),
+            Target::Component { key, array, index } => {
+                let mut a = array.clone();
+                a[*index] = toml::Value::Float(v);
+                o.set(key, toml::Value::Array(a))
+            }
+        };
+        Scenario::from_file_with(path, &o)
+    };
     let first = scenario(values[0]).map_err(|e| ScanError::Key {
         key: key.to_owned(),
         value: values[0],
@@ -230,6 +243,49 @@ pub fn scan(
         best,
         refined,
     })
+}
+
+/// What a scanned key sets: the value itself, or one component of an array
+/// (`gnss.lever_arm_m[2]`), the others kept as the scenario has them.
+enum Target {
+    Scalar,
+    Component {
+        key: String,
+        array: Vec<toml::Value>,
+        index: usize,
+    },
+}
+
+impl Target {
+    fn of(key: &str, sc: &Scenario) -> Result<Self, String> {
+        let Some((name, rest)) = key.split_once('[') else {
+            return Ok(Target::Scalar);
+        };
+        let index: usize = rest
+            .strip_suffix(']')
+            .and_then(|i| i.trim().parse().ok())
+            .ok_or_else(|| format!("`{key}`: expected KEY[INDEX], the index a whole number"))?;
+        let spec = toml::Value::try_from(sc.spec())
+            .map_err(|e| format!("the resolved scenario as TOML: {e}"))?;
+        let found = name
+            .split('.')
+            .try_fold(&spec, |v, part| v.get(part))
+            .ok_or_else(|| format!("`{name}` is not a key of the scenario"))?;
+        let array = found
+            .as_array()
+            .ok_or_else(|| format!("`{name}` is not an array (it is {found})"))?;
+        if index >= array.len() {
+            return Err(format!(
+                "`{name}` has {} component(s): index {index} is past its end",
+                array.len()
+            ));
+        }
+        Ok(Target::Component {
+            key: name.to_owned(),
+            array: array.clone(),
+            index,
+        })
+    }
 }
 
 /// The abscissa of the vertex of the parabola through three points, when
