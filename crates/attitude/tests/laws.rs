@@ -433,8 +433,14 @@ proptest! {
     /// difference `d − w` (checked error-free by the two-sum) is a whole
     /// number of turns.
     #[test]
-    fn wrap_deg_is_exact_and_in_range(d in -1e5f64..1e5, tiny in -1e-3f64..1e-3) {
-        for d in [d, tiny, tiny - 360.0, tiny + 720.0] {
+    fn wrap_deg_is_exact_and_in_range(
+        d in -1e5f64..1e5,
+        tiny in -1e-3f64..1e-3,
+        huge in -1e15f64..1e15,
+    ) {
+        // Up to 1e15 the whole turns d − w are themselves numbers, so the
+        // two-sum can show the subtraction exact.
+        for d in [d, tiny, tiny - 360.0, tiny + 720.0, huge] {
             let w = wrap_deg(d);
             prop_assert!(w > -180.0 && w <= 180.0, "{d} → {w}");
             let s = d - w;

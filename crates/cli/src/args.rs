@@ -224,13 +224,15 @@ pub(crate) enum Command {
     Calibrate {
         /// The scenario file (Earth mode, an aided filter, `[log]`).
         scenario: PathBuf,
-        /// The dotted key to scan: any numeric setting (gnss.velocity_latency_s
-        /// with --by velocity), or one component of an array, KEY[INDEX]
+        /// The dotted key to scan: a number of the scenario
+        /// (gnss.velocity_latency_s with --by velocity; whole values for an
+        /// integer key), or one component of an array, KEY[INDEX]
         /// (`gnss.lever_arm_m[1]`; the others as the scenario has them).
         #[arg(long, default_value = "imu.time_offset_s")]
         key: String,
-        /// The values: a list `-0.3,-0.2,-0.1` or a range FROM:TO:STEP
-        /// (`-0.4:0.0:0.025`).
+        /// The values: a list `--values=-0.3,-0.2,-0.1` or a range
+        /// FROM:TO:STEP (`--values=-0.4:0.0:0.025`; write `=`, since a value
+        /// may start with a minus).
         #[arg(long, allow_hyphen_values = true)]
         values: String,
         /// Which innovations judge: the position updates' or the

@@ -25,7 +25,9 @@ pub(crate) fn calibrate_cmd(a: &CalibrateArgs<'_>) -> Result<(), ExitCode> {
         eprintln!("error: {m}");
         ExitCode::from(2)
     };
-    let values = parse_values(a.values).map_err(|m| fail(format!("--values: {m}")))?;
+    let mut values = parse_values(a.values).map_err(|m| fail(format!("--values: {m}")))?;
+    values.sort_by(f64::total_cmp);
+    values.dedup();
     let judge = if a.by == "velocity" {
         Judge::Velocity
     } else {
@@ -52,6 +54,8 @@ pub(crate) fn calibrate_cmd(a: &CalibrateArgs<'_>) -> Result<(), ExitCode> {
             eprintln!("warning: {} = {}: {e}", s.key, p.value);
         }
     }
+    // stdout is the table alone (`> file` keeps a clean CSV); the verdict
+    // goes to stderr.
     let csv = table(&s);
     print!("{csv}");
     let Some(best) = s.best else {
@@ -62,21 +66,24 @@ pub(crate) fn calibrate_cmd(a: &CalibrateArgs<'_>) -> Result<(), ExitCode> {
         )));
     };
     let v = s.points[best].value;
+    if let Some(c) = s.current {
+        eprintln!("the scenario has {} = {c}", s.key);
+    }
     match s.refined {
-        Some(r) => println!(
+        Some(r) => eprintln!(
             "best {} = {v} (smallest mean {} NIS); the parabola through its neighbours has its \
              minimum at {r:.6}",
             s.key,
             judge.name()
         ),
-        None => println!(
+        None => eprintln!(
             "best {} = {v} (smallest mean {} NIS{})",
             s.key,
             judge.name(),
-            if s.points.len() > 1 && (best == 0 || best + 1 == s.points.len()) {
-                "; at the end of the values: widen them"
-            } else {
-                ""
+            match s.points.len() {
+                1 => "; the only value",
+                n if best == 0 || best + 1 == n => "; at the end of the values: widen them",
+                _ => "",
             }
         ),
     }
@@ -146,6 +153,7 @@ fn json(s: &Scan, scenario: &Path) -> String {
         "by": s.judge.name(),
         "best": s.best.map(|i| s.points[i].value),
         "refined": s.refined,
+        "scenario_value": s.current,
         "points": points,
     });
     serde_json::to_string_pretty(&v).expect("a JSON value serialises") + "\n"

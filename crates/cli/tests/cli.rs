@@ -869,15 +869,23 @@ fn calibrate_finds_the_drives_imu_timing_and_writes_its_table() {
         ])
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "{stderr}");
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        stderr.contains("best imu.time_offset_s = -0.2 "),
+        "{stderr}"
     );
     assert!(
-        stdout.contains("best imu.time_offset_s = -0.2 "),
-        "{stdout}"
+        stderr.contains("the scenario has imu.time_offset_s = -0.2"),
+        "{stderr}"
+    );
+    // stdout is the table alone, as written to calibration.csv.
+    assert_eq!(
+        stdout,
+        std::fs::read_to_string(d.join("calibration.csv")).unwrap()
     );
     let (h, rows) = read_csv(&d.join("calibration.csv"));
     assert_eq!(h[0], "value");

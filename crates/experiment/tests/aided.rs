@@ -1423,16 +1423,74 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
         )
         .is_err()
     );
-    // A later value the scenario refuses is kept with its error, judged last.
+    // A value the scenario refuses is kept with its error and judged last,
+    // the first (lowest) as any other.
     let s = scan(
         &path,
         &Overrides::none(),
         "gnss.gate_probability",
-        &[0.999, 2.0],
+        &[0.999, -1.0],
         Judge::Position,
     )
     .unwrap();
-    assert_eq!(s.best, Some(0));
-    let e = s.points[1].outcome.as_ref().unwrap_err();
+    assert_eq!(s.best, Some(1));
+    let e = s.points[0].outcome.as_ref().unwrap_err();
     assert!(e.contains("gnss.gate_probability"), "{e}");
+    // Every epoch: listed outages are lifted too, and a component scanned at
+    // the scenario's own value leaves the others as they were (the run is the
+    // plain run, to the bit).
+    let plain = |s: &sins_experiment::realdata::calibrate::Scan| {
+        s.points[0].outcome.as_ref().unwrap().position_nis_mean
+    };
+    let own = scan(
+        &path,
+        &Overrides::none(),
+        "imu.time_offset_s",
+        &[0.0],
+        Judge::Position,
+    )
+    .unwrap();
+    assert_eq!(own.current, Some(0.0));
+    let listed = Overrides::none().set("gnss.outages.length_s", 0.0).set(
+        "gnss.outages.list",
+        toml::Value::Array(vec![toml::Value::Array(vec![
+            toml::Value::Float(30.0),
+            toml::Value::Float(60.0),
+        ])]),
+    );
+    let l = scan(&path, &listed, "imu.time_offset_s", &[0.0], Judge::Position).unwrap();
+    assert_eq!(plain(&l), plain(&own));
+    let c = scan(
+        &path,
+        &Overrides::none(),
+        "gnss.lever_arm_m[2]",
+        &[-0.65],
+        Judge::Position,
+    )
+    .unwrap();
+    assert_eq!(c.current, Some(-0.65));
+    assert_eq!(plain(&c), plain(&own));
+    // An integer key takes whole values only; a key that is no number is
+    // refused before any run.
+    let s = scan(
+        &path,
+        &Overrides::none(),
+        "seed",
+        &[3.0, 3.5],
+        Judge::Position,
+    )
+    .unwrap();
+    assert!(s.points[0].outcome.is_ok());
+    let e = s.points[1].outcome.as_ref().unwrap_err();
+    assert!(e.contains("whole numbers"), "{e}");
+    for (key, says) in [
+        ("gnss", "a table"),
+        ("gnss.lever_arm_m", "KEY[INDEX]"),
+        ("gnss.use_velocity", "not a number"),
+    ] {
+        let e = scan(&path, &Overrides::none(), key, &[0.0], Judge::Position)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(says), "{key}: {e}");
+    }
 }

@@ -12,6 +12,7 @@ use anyhow::{Context, Result, bail};
 use serde::Deserialize;
 use serde_json::{Value, json};
 use sins_experiment::realdata::aided::{AidedOptions, AidedRun, navigate_aided};
+use sins_experiment::realdata::calibrate::{Innovations, Judge, Scan, parse_values, scan};
 use sins_experiment::{Overrides, Scenario};
 
 use crate::paper::check::check_against;
@@ -42,6 +43,72 @@ struct Manifest {
     /// How the settings chosen by scores were chosen (`--select`).
     #[serde(default)]
     selection: Option<select::Selection>,
+    /// The scans by innovations the report shows (`sins calibrate`).
+    #[serde(default)]
+    calibration: Vec<CalibrationPlan>,
+}
+
+/// One `sins calibrate` scan: the key, its values (`--values` text) and
+/// which NIS judges (`"position"` or `"velocity"`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CalibrationPlan {
+    key: String,
+    values: String,
+    by: String,
+}
+
+/// Runs the manifest's scans over the scenario.
+fn calibrations(root: &Path, m: &Manifest) -> Result<Vec<Scan>> {
+    let path = root.join("configs/real").join(&m.scenario);
+    m.calibration
+        .iter()
+        .map(|c| {
+            let values = parse_values(&c.values)
+                .map_err(|e| anyhow::anyhow!("calibration of {}: values: {e}", c.key))?;
+            let judge = match c.by.as_str() {
+                "position" => Judge::Position,
+                "velocity" => Judge::Velocity,
+                b => bail!(
+                    "calibration of {}: by = {b:?}: \"position\" or \"velocity\"",
+                    c.key
+                ),
+            };
+            let s = scan(&path, &Overrides::none(), &c.key, &values, judge)
+                .map_err(|e| anyhow::anyhow!("calibration of {}: {e}", c.key))?;
+            eprintln!(
+                "  calibration of {}: best {:?}, parabola {:?}",
+                c.key,
+                s.best.map(|i| s.points[i].value),
+                s.refined
+            );
+            Ok(s)
+        })
+        .collect()
+}
+
+fn calibrations_json(scans: &[Scan]) -> Value {
+    let num = |x: f64| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number);
+    scans
+        .iter()
+        .map(|s| {
+            let pick = |f: fn(&Innovations) -> f64| -> Vec<Value> {
+                s.points
+                    .iter()
+                    .map(|p| p.outcome.as_ref().map_or(Value::Null, |i| num(f(i))))
+                    .collect()
+            };
+            json!({
+                "key": s.key,
+                "by": s.judge.name(),
+                "values": s.points.iter().map(|p| p.value).collect::<Vec<_>>(),
+                "position_nis_mean": pick(|i| i.position_nis_mean),
+                "velocity_nis_mean": pick(|i| i.velocity_nis_mean),
+                "best": s.best.map(|i| s.points[i].value),
+                "refined": s.refined,
+            })
+        })
+        .collect()
 }
 
 /// The publisher's figures on the data's protocol.
@@ -189,7 +256,7 @@ fn outage_rows(csv: &str) -> Vec<Value> {
         .collect()
 }
 
-fn results_json(m: &Manifest, done: &[Done], timings: &Timings) -> Value {
+fn results_json(m: &Manifest, done: &[Done], timings: &Timings, scans: &[Scan]) -> Value {
     let runs: Vec<Value> = done
         .iter()
         .map(|d| {
@@ -213,6 +280,7 @@ fn results_json(m: &Manifest, done: &[Done], timings: &Timings) -> Value {
             "median": median(&timings.smoothed),
             "samples": timings.smoothed,
         },
+        "calibrations": calibrations_json(scans),
     })
 }
 
@@ -234,9 +302,10 @@ pub fn real_data(root: &Path, out: Option<&Path>) -> Result<Value> {
     if done.is_empty() {
         bail!("the manifest has no runs");
     }
-    let results = results_json(&m, &done, &timings);
+    let scans = calibrations(root, &m)?;
+    let results = results_json(&m, &done, &timings, &scans);
     figures(&out, &m, &done)?;
-    let text = report(&m, &done, &timings)?;
+    let text = report(&m, &done, &timings, &scans)?;
     write(&out.join("README.md"), &text)?;
     let mut j = serde_json::to_string_pretty(&results)?;
     j.push('\n');

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 
 use anyhow::{Context, Result};
 use sins_experiment::realdata::aided::{AidedRun, AidedSummary};
+use sins_experiment::realdata::calibrate::{Judge, Scan};
 
 use crate::paper::report::fill;
 
@@ -95,7 +96,77 @@ fn max_inside(run: &AidedRun) -> Vec<f64> {
         .collect()
 }
 
-pub(super) fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<String> {
+/// The scans by innovations: per scan a table of the mean NIS at each
+/// value (the best in bold), the best and the parabola's minimum, and the
+/// scenario's own value.
+fn calibration_text(m: &Manifest, scans: &[Scan]) -> String {
+    let mut w = String::new();
+    for (plan, s) in m.calibration.iter().zip(scans) {
+        let own = s
+            .current
+            .map_or_else(|| "no number there".to_owned(), |v| format!("{v}"));
+        let _ = writeln!(
+            w,
+            "`sins calibrate configs/real/{} --key {} --values={}{}` (every GNSS epoch, one run \
+             per value): the smallest mean {} NIS at **{}**{}; the scenario has {own}.\n",
+            m.scenario,
+            s.key,
+            plan.values,
+            if s.judge == Judge::Velocity {
+                " --by velocity"
+            } else {
+                ""
+            },
+            s.judge.name(),
+            s.best
+                .map_or_else(|| "–".to_owned(), |i| format!("{}", s.points[i].value)),
+            s.refined.map_or_else(String::new, |r| format!(
+                " (the parabola through its neighbours: {r:.3})"
+            )),
+        );
+        let _ = writeln!(
+            w,
+            "| {} | position NIS mean | velocity NIS mean | position / velocity updates rejected |",
+            s.key
+        );
+        let _ = writeln!(w, "|---:|---:|---:|---:|");
+        for (i, p) in s.points.iter().enumerate() {
+            let bold = |t: String| {
+                if Some(i) == s.best {
+                    format!("**{t}**")
+                } else {
+                    t
+                }
+            };
+            match &p.outcome {
+                Ok(x) => {
+                    let _ = writeln!(
+                        w,
+                        "| {} | {} | {} | {} / {} |",
+                        bold(format!("{}", p.value)),
+                        n(x.position_nis_mean),
+                        n(x.velocity_nis_mean),
+                        x.position_rejected,
+                        x.velocity_rejected
+                    );
+                }
+                Err(e) => {
+                    let _ = writeln!(w, "| {} | failed: {e} | | |", p.value);
+                }
+            }
+        }
+        w.push('\n');
+    }
+    w.truncate(w.trim_end().len());
+    w
+}
+
+pub(super) fn report(
+    m: &Manifest,
+    done: &[Done],
+    timings: &Timings,
+    scans: &[Scan],
+) -> Result<String> {
     let main = &done[0].run;
     let s = &main.summary;
     let x = s.scores.as_ref().context("the main run has no scores")?;
@@ -131,6 +202,7 @@ pub(super) fn report(m: &Manifest, done: &[Done], timings: &Timings) -> Result<S
     publisher_slots(&mut v, &m.publisher);
     run_slots(&mut v, s)?;
     motion_slots(&mut v, m, done)?;
+    v.insert("calibration", calibration_text(m, scans));
     fill(TEMPLATE, &v)
 }
 

@@ -3,7 +3,6 @@
 
 use nalgebra::Vector3;
 use rand_distr::{Distribution, StandardNormal};
-use sins_attitude::wrap_deg;
 use sins_logs::csv::CsvText;
 use sins_logs::imu::{INCREMENT_COLUMNS, ImuKind, RATE_COLUMNS};
 use sins_logs::truth;
@@ -12,6 +11,10 @@ use super::logs::SENSOR_ERROR_COLUMNS;
 use crate::monte_carlo::earth::{EarthBatch, EarthSimulated, antenna, gnss_rng};
 use crate::monte_carlo::{Sink, Source, walk};
 use crate::scenario::{EarthSettings, Scenario};
+
+/// The wrap of a yaw to (−180°, 180°], now [`sins_attitude::wrap_deg`]
+/// (re-exported where it was).
+pub use sins_attitude::wrap_deg;
 
 /// Columns of `gnss.csv`: time, GPS time, the antenna's position and NED
 /// velocity, and the 1σ of each.

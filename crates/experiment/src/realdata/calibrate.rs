@@ -17,8 +17,9 @@
 //! [`scan`] runs the values in ascending order; the best is the smallest
 //! mean NIS, and where it has a neighbour on each side the vertex of the
 //! parabola through the three ([`parabola_vertex`]) refines it between the
-//! grid's values. A value whose run fails (the filter diverged, a value
-//! out of range) is kept with its error and judged last.
+//! grid's values. The key must be a number of the scenario (checked once,
+//! before any run); a value the scenario refuses or whose run fails (out of
+//! range, the filter diverged) is kept with its error and judged last.
 
 use std::path::Path;
 
@@ -98,6 +99,9 @@ pub struct Scan {
     /// The parabola's vertex through the best value and its two neighbours,
     /// where it has both and the three bend upwards.
     pub refined: Option<f64>,
+    /// The key's value in the scenario as given (`None` where it is not a
+    /// number, or not set and without a default in the resolved scenario).
+    pub current: Option<f64>,
 }
 
 /// Why a scan could not run.
@@ -109,15 +113,13 @@ pub enum ScanError {
     /// The scenario (with the user's overrides) is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// The scenario is valid, but not with the key at its first value (an
-    /// unknown key, a value of the wrong type or out of range).
-    #[error("{key} = {value}: {message}")]
+    /// The key is not a number of the scenario (unknown, a table, a flag,
+    /// an array without an index).
+    #[error("{key}: {message}")]
     Key {
         /// The key scanned.
         key: String,
-        /// Its first value.
-        value: f64,
-        /// What the scenario said.
+        /// What is wrong with it.
         message: String,
     },
     /// The scenario is valid but cannot be calibrated this way.
@@ -137,10 +139,11 @@ pub enum ScanError {
 /// `key`, with every GNSS epoch (see the module docs).
 ///
 /// # Errors
-/// No or non-finite values; the scenario invalid with the first value (an
-/// unknown key, a value of the wrong type); a scenario that is not an aided
-/// Earth-mode one. A later value that makes the scenario invalid or the run
-/// fail is recorded in its [`ScanPoint`] instead.
+/// No or non-finite values; the scenario invalid as given; a key that is
+/// not a number of it; a scenario that is not an aided Earth-mode one over
+/// logs (or, judged by velocity, without velocity updates). A value that
+/// makes the scenario invalid or the run fail is recorded in its
+/// [`ScanPoint`] instead; a stop request ends the scan.
 pub fn scan(
     path: &Path,
     overrides: &Overrides,
@@ -157,46 +160,38 @@ pub fn scan(
     }
     values.sort_by(f64::total_cmp);
     values.dedup();
+    // Every epoch: neither periodic nor listed outages.
+    let every_epoch = overrides
+        .clone()
+        .set("gnss.outages.length_s", 0.0)
+        .set("gnss.outages.list", toml::Value::Array(Vec::new()));
     // The scenario as given first, so that its own problems are not put on
     // the key.
-    let base =
-        Scenario::from_file_with(path, &overrides.clone().set("gnss.outages.length_s", 0.0))?;
-    let target = Target::of(key, &base).map_err(|message| ScanError::Key {
+    let base = Scenario::from_file_with(path, &every_epoch)?;
+    aided_over_logs(&base, judge)
+        .map_err(|m| ScanError::NotAided(format!("{}: {m}", path.display())))?;
+    let spec = toml::Value::try_from(base.spec()).ok();
+    let target = Target::of(key, spec.as_ref()).map_err(|message| ScanError::Key {
         key: key.to_owned(),
-        value: values[0],
         message,
     })?;
-    let scenario = |v: f64| {
-        let o = overrides.clone().set("gnss.outages.length_s", 0.0);
+    let current = target.current();
+    let scenario = |v: f64| -> Result<Scenario, String> {
+        let value = target.value(v)?;
+        let o = every_epoch.clone();
         let o = match &target {
-            Target::Scalar => o.set(key, v),
+            Target::Scalar { .. } => o.set(key, value),
             Target::Component { key, array, index } => {
                 let mut a = array.clone();
-                a[*index] = toml::Value::Float(v);
+                a[*index] = value;
                 o.set(key, toml::Value::Array(a))
             }
         };
-        Scenario::from_file_with(path, &o)
+        Scenario::from_file_with(path, &o).map_err(|e| e.to_string())
     };
-    let first = scenario(values[0]).map_err(|e| ScanError::Key {
-        key: key.to_owned(),
-        value: values[0],
-        message: e.to_string(),
-    })?;
-    if first.earth().is_none_or(|e| e.filter.is_none()) {
-        return Err(ScanError::NotAided(format!(
-            "{}: calibrating needs an aided scenario over logs (earth.model = \"wgs84\", \
-             filter.kind = \"ekf\", \"ukf\" or \"srukf\")",
-            path.display()
-        )));
-    }
-    let mut first = Some(first);
     let mut points = Vec::with_capacity(values.len());
     for &value in &values {
-        let sc = match first.take() {
-            Some(sc) => Ok(sc),
-            None => scenario(value).map_err(|e| e.to_string()),
-        };
+        let sc = scenario(value);
         let outcome = match sc.map(|sc| navigate_aided(&sc, AidedOptions::default())) {
             Ok(Ok(run)) => {
                 let (n, c) = (&run.summary.nis, &run.summary.counts);
@@ -242,13 +237,40 @@ pub fn scan(
         points,
         best,
         refined,
+        current,
     })
 }
 
+/// The value at a dotted key of a TOML table.
+fn lookup<'a>(table: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
+    key.split('.').try_fold(table, |v, part| v.get(part))
+}
+
+/// Why a scenario cannot be calibrated: not aided, no GNSS log, or judged by
+/// velocity without velocity updates.
+fn aided_over_logs(sc: &Scenario, judge: Judge) -> Result<(), String> {
+    let needs = "calibrating needs an aided scenario over logs (earth.model = \"wgs84\", \
+                 filter.kind = \"ekf\", \"ukf\" or \"srukf\", log.imu and log.gnss)";
+    let Some(e) = sc.earth().filter(|e| e.filter.is_some()) else {
+        return Err(needs.into());
+    };
+    if e.log.imu.is_none() || e.log.gnss.is_none() {
+        return Err(format!("{needs}: log.imu or log.gnss is not set"));
+    }
+    if judge == Judge::Velocity && !e.aiding.use_velocity {
+        return Err("judged by the velocity NIS, but gnss.use_velocity = false".into());
+    }
+    Ok(())
+}
+
 /// What a scanned key sets: the value itself, or one component of an array
-/// (`gnss.lever_arm_m[2]`), the others kept as the scenario has them.
+/// (`gnss.lever_arm_m[2]`), the others kept as the scenario has them; a
+/// number of the scenario either way, a whole one where the scenario has
+/// an integer there.
 enum Target {
-    Scalar,
+    Scalar {
+        current: toml::Value,
+    },
     Component {
         key: String,
         array: Vec<toml::Value>,
@@ -257,34 +279,72 @@ enum Target {
 }
 
 impl Target {
-    fn of(key: &str, sc: &Scenario) -> Result<Self, String> {
+    /// From the key and the resolved scenario as TOML (every default filled
+    /// in, so every valid key is there).
+    fn of(key: &str, spec: Option<&toml::Value>) -> Result<Self, String> {
+        let spec = spec.ok_or("the resolved scenario does not serialise as TOML")?;
+        let kind = |v: &toml::Value| match v {
+            toml::Value::Table(_) => "a table".to_owned(),
+            toml::Value::Array(a) => format!("an array of {}: scan one as KEY[INDEX]", a.len()),
+            v => format!("{} `{v}`", v.type_str()),
+        };
+        let number = |name: &str, v: &toml::Value| match v {
+            toml::Value::Float(_) | toml::Value::Integer(_) => Ok(()),
+            v => Err(format!("`{name}` is not a number (it is {})", kind(v))),
+        };
         let Some((name, rest)) = key.split_once('[') else {
-            return Ok(Target::Scalar);
+            let current =
+                lookup(spec, key).ok_or_else(|| format!("`{key}` is not a key of the scenario"))?;
+            number(key, current)?;
+            return Ok(Target::Scalar {
+                current: current.clone(),
+            });
         };
         let index: usize = rest
             .strip_suffix(']')
             .and_then(|i| i.trim().parse().ok())
             .ok_or_else(|| format!("`{key}`: expected KEY[INDEX], the index a whole number"))?;
-        let spec = toml::Value::try_from(sc.spec())
-            .map_err(|e| format!("the resolved scenario as TOML: {e}"))?;
-        let found = name
-            .split('.')
-            .try_fold(&spec, |v, part| v.get(part))
-            .ok_or_else(|| format!("`{name}` is not a key of the scenario"))?;
-        let array = found
-            .as_array()
-            .ok_or_else(|| format!("`{name}` is not an array (it is {found})"))?;
+        let found =
+            lookup(spec, name).ok_or_else(|| format!("`{name}` is not a key of the scenario"))?;
+        let toml::Value::Array(array) = found else {
+            return Err(format!("`{name}` is not an array (it is {})", kind(found)));
+        };
         if index >= array.len() {
             return Err(format!(
                 "`{name}` has {} component(s): index {index} is past its end",
                 array.len()
             ));
         }
+        number(key, &array[index])?;
         Ok(Target::Component {
             key: name.to_owned(),
             array: array.clone(),
             index,
         })
+    }
+
+    /// The value the scenario has.
+    fn current(&self) -> Option<f64> {
+        let v = match self {
+            Target::Scalar { current } => current,
+            Target::Component { array, index, .. } => &array[*index],
+        };
+        v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+    }
+
+    /// `v` as the TOML the key takes: an integer where the scenario has one.
+    fn value(&self, v: f64) -> Result<toml::Value, String> {
+        let integer = match self {
+            Target::Scalar { current } => current.is_integer(),
+            Target::Component { array, index, .. } => array[*index].is_integer(),
+        };
+        if !integer {
+            return Ok(toml::Value::Float(v));
+        }
+        if v.fract() != 0.0 || v.abs() > 9.0e15 {
+            return Err(format!("the key takes whole numbers, not {v}"));
+        }
+        Ok(toml::Value::Integer(v as i64))
     }
 }
 
@@ -346,11 +406,8 @@ pub fn parse_values(text: &str) -> Result<Vec<f64>, String> {
             }
             // A hair of slack so that 0.0:1.0:0.1 includes 1.0.
             let n = ((to - from) / step * (1.0 + 1e-12) + 1e-9).floor();
-            if n >= 1000.0 {
-                return Err(format!(
-                    "{from}:{to}:{step} is {} values: at most 1000",
-                    n + 1.0
-                ));
+            if n.is_nan() || n >= 1000.0 {
+                return Err(format!("`{}` is more than 1000 values", text.trim()));
             }
             // Written as decimals, the values are those decimals (−0.275,
             // not −0.27499999999999997).
@@ -364,6 +421,8 @@ pub fn parse_values(text: &str) -> Result<Vec<f64>, String> {
                         .filter(|&d| d <= 15)
                         .and_then(|d| format!("{v:.*}", d as usize).parse().ok())
                         .unwrap_or(v)
+                        // −0.9 + 3 × 0.3 rounds to −0, which would be written "-0".
+                        + 0.0
                 })
                 .collect())
         }
@@ -403,13 +462,17 @@ mod tests {
         assert_eq!(parse_values("0:1:0.1").unwrap()[10], 1.0);
         assert_eq!(parse_values("1e-3:3e-3:1e-3").unwrap().len(), 3);
         assert_eq!(parse_values("5:5:1").unwrap(), vec![5.0]);
+        let v = parse_values("-0.9:0:0.3").unwrap();
+        assert_eq!(v, vec![-0.9, -0.6, -0.3, 0.0]);
+        assert!(v[3].is_sign_positive(), "no −0");
         for (bad, says) in [
             ("", "value 1"),
             ("0.1,x", "value 2 `x`"),
             ("0:1:0", "STEP must be > 0"),
             ("0:1:-0.1", "STEP must be > 0"),
             ("1:0:0.1", "below FROM"),
-            ("0:1:1e-4", "at most 1000"),
+            ("0:1:1e-4", "more than 1000"),
+            ("-1e308:1e308:1", "more than 1000"),
             ("0:1", "expected a list"),
             ("0:nan:0.1", "TO `nan`"),
             ("inf", "value 1 `inf`"),
