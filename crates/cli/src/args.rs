@@ -226,7 +226,7 @@ pub(crate) enum Command {
         scenario: PathBuf,
         /// The dotted key to scan: a number of the scenario
         /// (gnss.velocity_latency_s with --by velocity; whole values for an
-        /// integer key), or one component of an array, KEY[INDEX]
+        /// integer key), or one component of an array, `KEY[INDEX]`
         /// (`gnss.lever_arm_m[1]`; the others as the scenario has them).
         #[arg(long, default_value = "imu.time_offset_s")]
         key: String,
