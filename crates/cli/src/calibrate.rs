@@ -28,11 +28,8 @@ pub(crate) fn calibrate_cmd(a: &CalibrateArgs<'_>) -> Result<(), ExitCode> {
     let mut values = parse_values(a.values).map_err(|m| fail(format!("--values: {m}")))?;
     values.sort_by(f64::total_cmp);
     values.dedup();
-    let judge = if a.by == "velocity" {
-        Judge::Velocity
-    } else {
-        Judge::Position
-    };
+    // clap admits only the two names.
+    let judge = Judge::from_name(a.by).unwrap_or(Judge::Position);
     let o = overrides(a.set)?;
     // Staged first: an output directory that cannot be written is said before
     // the runs, not after.
@@ -121,40 +118,9 @@ fn table(s: &Scan) -> String {
     t
 }
 
-/// `calibration.json`: the key, the judge, the best value and its
-/// refinement, and every value's statistics or error.
+/// `calibration.json`: the scenario's path and [`Scan::to_json`].
 fn json(s: &Scan, scenario: &Path) -> String {
-    let num = |x: f64| {
-        if x.is_finite() {
-            serde_json::json!(x)
-        } else {
-            serde_json::Value::Null
-        }
-    };
-    let points: Vec<serde_json::Value> = s
-        .points
-        .iter()
-        .map(|p| match &p.outcome {
-            Ok(i) => serde_json::json!({
-                "value": p.value,
-                "position_nis_mean": num(i.position_nis_mean),
-                "position_inside_95": num(i.position_inside_95),
-                "velocity_nis_mean": num(i.velocity_nis_mean),
-                "velocity_inside_95": num(i.velocity_inside_95),
-                "position_rejected": i.position_rejected,
-                "velocity_rejected": i.velocity_rejected,
-            }),
-            Err(e) => serde_json::json!({ "value": p.value, "error": e }),
-        })
-        .collect();
-    let v = serde_json::json!({
-        "scenario": scenario.display().to_string(),
-        "key": s.key,
-        "by": s.judge.name(),
-        "best": s.best.map(|i| s.points[i].value),
-        "refined": s.refined,
-        "scenario_value": s.current,
-        "points": points,
-    });
+    let mut v = s.to_json();
+    v["scenario"] = scenario.display().to_string().into();
     serde_json::to_string_pretty(&v).expect("a JSON value serialises") + "\n"
 }

@@ -1336,19 +1336,14 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
     simulate_into(&dir.0);
     let path = dir.0.join("aided.toml");
     std::fs::write(&path, aided_text("ekf", "")).unwrap();
+    let at =
+        |key: &str, values: &[f64]| scan(&path, &Overrides::none(), key, values, Judge::Position);
     // The simulated IMU and GNSS share one clock: offset 0. A timing error
     // of δt puts the GNSS position v δt along the track (v up to 12 m/s,
     // against σ of a few cm), so the mean position NIS must rise on both
     // sides of 0 on a grid of 40 ms.
     let values = [0.08, -0.04, 0.0, 0.04, -0.08];
-    let s = scan(
-        &path,
-        &Overrides::none(),
-        "imu.time_offset_s",
-        &values,
-        Judge::Position,
-    )
-    .unwrap();
+    let s = at("imu.time_offset_s", &values).unwrap();
     let got: Vec<f64> = s.points.iter().map(|p| p.value).collect();
     assert_eq!(got, [-0.08, -0.04, 0.0, 0.04, 0.08], "ascending");
     let nis: Vec<f64> = s
@@ -1363,14 +1358,7 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
     assert!(r.abs() < 0.005, "refined {r}");
     // One component of an array: the antenna's forward lever arm, 0 in the
     // simulation (seen through the turns: the antenna swings by ω × l).
-    let s = scan(
-        &path,
-        &Overrides::none(),
-        "gnss.lever_arm_m[0]",
-        &[-0.3, -0.15, 0.0, 0.15, 0.3],
-        Judge::Position,
-    )
-    .unwrap();
+    let s = at("gnss.lever_arm_m[0]", &[-0.3, -0.15, 0.0, 0.15, 0.3]).unwrap();
     let nis: Vec<f64> = s
         .points
         .iter()
@@ -1381,15 +1369,7 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
         s.refined
     );
     assert_eq!(s.best, Some(2), "{nis:?}");
-    let e = scan(
-        &path,
-        &Overrides::none(),
-        "gnss.lever_arm_m[3]",
-        &[0.0],
-        Judge::Position,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = at("gnss.lever_arm_m[3]", &[0.0]).unwrap_err().to_string();
     assert!(e.contains("3 component(s)"), "{e}");
     // Not an aided scenario, an unknown key: refused, naming what is wrong.
     let paper = dir.0.join("paper.toml");
@@ -1403,36 +1383,12 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
     )
     .unwrap_err();
     assert!(matches!(e, ScanError::NotAided(_)), "{e}");
-    let e = scan(
-        &path,
-        &Overrides::none(),
-        "imu.time_ofset_s",
-        &[0.0],
-        Judge::Position,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = at("imu.time_ofset_s", &[0.0]).unwrap_err().to_string();
     assert!(e.contains("imu.time_ofset_s"), "{e}");
-    assert!(
-        scan(
-            &path,
-            &Overrides::none(),
-            "imu.time_offset_s",
-            &[],
-            Judge::Position
-        )
-        .is_err()
-    );
+    assert!(at("imu.time_offset_s", &[]).is_err());
     // A value the scenario refuses is kept with its error and judged last,
     // the first (lowest) as any other.
-    let s = scan(
-        &path,
-        &Overrides::none(),
-        "gnss.gate_probability",
-        &[0.999, -1.0],
-        Judge::Position,
-    )
-    .unwrap();
+    let s = at("gnss.gate_probability", &[0.999, -1.0]).unwrap();
     assert_eq!(s.best, Some(1));
     let e = s.points[0].outcome.as_ref().unwrap_err();
     assert!(e.contains("gnss.gate_probability"), "{e}");
@@ -1442,14 +1398,7 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
     let plain = |s: &sins_experiment::realdata::calibrate::Scan| {
         s.points[0].outcome.as_ref().unwrap().position_nis_mean
     };
-    let own = scan(
-        &path,
-        &Overrides::none(),
-        "imu.time_offset_s",
-        &[0.0],
-        Judge::Position,
-    )
-    .unwrap();
+    let own = at("imu.time_offset_s", &[0.0]).unwrap();
     assert_eq!(own.current, Some(0.0));
     let listed = Overrides::none().set("gnss.outages.length_s", 0.0).set(
         "gnss.outages.list",
@@ -1460,26 +1409,12 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
     );
     let l = scan(&path, &listed, "imu.time_offset_s", &[0.0], Judge::Position).unwrap();
     assert_eq!(plain(&l), plain(&own));
-    let c = scan(
-        &path,
-        &Overrides::none(),
-        "gnss.lever_arm_m[2]",
-        &[-0.65],
-        Judge::Position,
-    )
-    .unwrap();
+    let c = at("gnss.lever_arm_m[2]", &[-0.65]).unwrap();
     assert_eq!(c.current, Some(-0.65));
     assert_eq!(plain(&c), plain(&own));
     // An integer key takes whole values only; a key that is no number is
     // refused before any run.
-    let s = scan(
-        &path,
-        &Overrides::none(),
-        "seed",
-        &[3.0, 3.5],
-        Judge::Position,
-    )
-    .unwrap();
+    let s = at("seed", &[3.0, 3.5]).unwrap();
     assert!(s.points[0].outcome.is_ok());
     let e = s.points[1].outcome.as_ref().unwrap_err();
     assert!(e.contains("whole numbers"), "{e}");
@@ -1488,9 +1423,7 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
         ("gnss.lever_arm_m", "KEY[INDEX]"),
         ("gnss.use_velocity", "not a number"),
     ] {
-        let e = scan(&path, &Overrides::none(), key, &[0.0], Judge::Position)
-            .unwrap_err()
-            .to_string();
+        let e = at(key, &[0.0]).unwrap_err().to_string();
         assert!(e.contains(says), "{key}: {e}");
     }
 }

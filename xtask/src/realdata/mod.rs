@@ -12,7 +12,7 @@ use anyhow::{Context, Result, bail};
 use serde::Deserialize;
 use serde_json::{Value, json};
 use sins_experiment::realdata::aided::{AidedOptions, AidedRun, navigate_aided};
-use sins_experiment::realdata::calibrate::{Innovations, Judge, Scan, parse_values, scan};
+use sins_experiment::realdata::calibrate::{Judge, Scan, parse_values, scan};
 use sins_experiment::{Overrides, Scenario};
 
 use crate::paper::check::check_against;
@@ -66,14 +66,12 @@ fn calibrations(root: &Path, m: &Manifest) -> Result<Vec<Scan>> {
         .map(|c| {
             let values = parse_values(&c.values)
                 .map_err(|e| anyhow::anyhow!("calibration of {}: values: {e}", c.key))?;
-            let judge = match c.by.as_str() {
-                "position" => Judge::Position,
-                "velocity" => Judge::Velocity,
-                b => bail!(
-                    "calibration of {}: by = {b:?}: \"position\" or \"velocity\"",
-                    c.key
-                ),
-            };
+            let judge = Judge::from_name(&c.by).with_context(|| {
+                format!(
+                    "calibration of {}: by = {:?}: \"position\" or \"velocity\"",
+                    c.key, c.by
+                )
+            })?;
             let s = scan(&path, &Overrides::none(), &c.key, &values, judge)
                 .map_err(|e| anyhow::anyhow!("calibration of {}: {e}", c.key))?;
             eprintln!(
@@ -88,27 +86,7 @@ fn calibrations(root: &Path, m: &Manifest) -> Result<Vec<Scan>> {
 }
 
 fn calibrations_json(scans: &[Scan]) -> Value {
-    let num = |x: f64| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number);
-    scans
-        .iter()
-        .map(|s| {
-            let pick = |f: fn(&Innovations) -> f64| -> Vec<Value> {
-                s.points
-                    .iter()
-                    .map(|p| p.outcome.as_ref().map_or(Value::Null, |i| num(f(i))))
-                    .collect()
-            };
-            json!({
-                "key": s.key,
-                "by": s.judge.name(),
-                "values": s.points.iter().map(|p| p.value).collect::<Vec<_>>(),
-                "position_nis_mean": pick(|i| i.position_nis_mean),
-                "velocity_nis_mean": pick(|i| i.velocity_nis_mean),
-                "best": s.best.map(|i| s.points[i].value),
-                "refined": s.refined,
-            })
-        })
-        .collect()
+    scans.iter().map(Scan::to_json).collect()
 }
 
 /// The publisher's figures on the data's protocol.

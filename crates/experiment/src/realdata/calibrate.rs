@@ -46,6 +46,16 @@ impl Judge {
             Judge::Velocity => "velocity",
         }
     }
+
+    /// From its [`name`](Self::name).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "position" => Some(Judge::Position),
+            "velocity" => Some(Judge::Velocity),
+            _ => None,
+        }
+    }
 }
 
 /// One value's run.
@@ -102,6 +112,42 @@ pub struct Scan {
     /// The key's value in the scenario as given (`None` where it is not a
     /// number, or not set and without a default in the resolved scenario).
     pub current: Option<f64>,
+}
+
+impl Scan {
+    /// The scan as JSON: `key`, `by`, `best` (its value), `refined`,
+    /// `scenario_value` and `points`, each `value` with the statistics of
+    /// [`Innovations`] (non-finite ones `null`) or its `error` — what
+    /// `calibration.json` holds beside the scenario's path.
+    #[must_use]
+    pub fn to_json(&self) -> serde_json::Value {
+        let num =
+            |x: f64| serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, Into::into);
+        let points: Vec<serde_json::Value> = self
+            .points
+            .iter()
+            .map(|p| match &p.outcome {
+                Ok(i) => serde_json::json!({
+                    "value": p.value,
+                    "position_nis_mean": num(i.position_nis_mean),
+                    "position_inside_95": num(i.position_inside_95),
+                    "velocity_nis_mean": num(i.velocity_nis_mean),
+                    "velocity_inside_95": num(i.velocity_inside_95),
+                    "position_rejected": i.position_rejected,
+                    "velocity_rejected": i.velocity_rejected,
+                }),
+                Err(e) => serde_json::json!({ "value": p.value, "error": e }),
+            })
+            .collect();
+        serde_json::json!({
+            "key": self.key,
+            "by": self.judge.name(),
+            "best": self.best.map(|i| self.points[i].value),
+            "refined": self.refined,
+            "scenario_value": self.current,
+            "points": points,
+        })
+    }
 }
 
 /// Why a scan could not run.
