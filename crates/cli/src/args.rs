@@ -242,6 +242,10 @@ pub(crate) enum Command {
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
+        /// Runs side by side, 0 for all cores (each run is the same whatever
+        /// the number).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
         /// Set a scenario value, KEY=VALUE with VALUE as TOML (`0.1`,
         /// `"heun"`, `[1, 2, 3]`; a bare word is a string); repeatable,
         /// applied over the file and its base chain.

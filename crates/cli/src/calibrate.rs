@@ -18,6 +18,7 @@ pub(crate) struct CalibrateArgs<'a> {
     pub by: &'a str,
     pub out: &'a Path,
     pub set: &'a [String],
+    pub threads: usize,
 }
 
 pub(crate) fn calibrate_cmd(a: &CalibrateArgs<'_>) -> Result<(), ExitCode> {
@@ -40,7 +41,7 @@ pub(crate) fn calibrate_cmd(a: &CalibrateArgs<'_>) -> Result<(), ExitCode> {
         values.len(),
         judge.name()
     );
-    let s = scan(a.scenario, &o, a.key, &values, judge).map_err(|e| match e {
+    let s = scan(a.scenario, &o, a.key, &values, judge, a.threads).map_err(|e| match e {
         ScanError::Values(m) => fail(format!("--values: {m}")),
         ScanError::Interrupted { .. } => interrupted(a.out),
         e @ ScanError::Key { .. } => fail(format!("--key {e}")),

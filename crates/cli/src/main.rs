@@ -74,7 +74,9 @@ fn main() -> ExitCode {
             by,
             out,
             set,
+            threads,
         } => done(calibrate::calibrate_cmd(&calibrate::CalibrateArgs {
+            threads,
             scenario: &scenario,
             key: &key,
             values: &values,

@@ -1336,8 +1336,9 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
     simulate_into(&dir.0);
     let path = dir.0.join("aided.toml");
     std::fs::write(&path, aided_text("ekf", "")).unwrap();
-    let at =
-        |key: &str, values: &[f64]| scan(&path, &Overrides::none(), key, values, Judge::Position);
+    let at = |key: &str, values: &[f64]| {
+        scan(&path, &Overrides::none(), key, values, Judge::Position, 2)
+    };
     // The simulated IMU and GNSS share one clock: offset 0. A timing error
     // of δt puts the GNSS position v δt along the track (v up to 12 m/s,
     // against σ of a few cm), so the mean position NIS must rise on both
@@ -1356,6 +1357,17 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
     assert!(nis[0] > nis[1] && nis[4] > nis[3], "{nis:?}");
     let r = s.refined.unwrap();
     assert!(r.abs() < 0.005, "refined {r}");
+    // Two workers or one: the same scan, to the bit.
+    let one = scan(
+        &path,
+        &Overrides::none(),
+        "imu.time_offset_s",
+        &values,
+        Judge::Position,
+        1,
+    )
+    .unwrap();
+    assert_eq!(one, s);
     // One component of an array: the antenna's forward lever arm, 0 in the
     // simulation (seen through the turns: the antenna swings by ω × l).
     let s = at("gnss.lever_arm_m[0]", &[-0.3, -0.15, 0.0, 0.15, 0.3]).unwrap();
@@ -1380,6 +1392,7 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
         "imu.time_offset_s",
         &[0.0],
         Judge::Position,
+        1,
     )
     .unwrap_err();
     assert!(matches!(e, ScanError::NotAided(_)), "{e}");
@@ -1407,7 +1420,15 @@ fn calibrating_finds_the_simulated_drives_timing_and_lever_arm() {
             toml::Value::Float(60.0),
         ])]),
     );
-    let l = scan(&path, &listed, "imu.time_offset_s", &[0.0], Judge::Position).unwrap();
+    let l = scan(
+        &path,
+        &listed,
+        "imu.time_offset_s",
+        &[0.0],
+        Judge::Position,
+        1,
+    )
+    .unwrap();
     assert_eq!(plain(&l), plain(&own));
     let c = at("gnss.lever_arm_m[2]", &[-0.65]).unwrap();
     assert_eq!(c.current, Some(-0.65));

@@ -72,7 +72,7 @@ fn calibrations(root: &Path, m: &Manifest) -> Result<Vec<Scan>> {
                     c.key, c.by
                 )
             })?;
-            let s = scan(&path, &Overrides::none(), &c.key, &values, judge)
+            let s = scan(&path, &Overrides::none(), &c.key, &values, judge, 0)
                 .map_err(|e| anyhow::anyhow!("calibration of {}: {e}", c.key))?;
             eprintln!(
                 "  calibration of {}: best {:?}, parabola {:?}",

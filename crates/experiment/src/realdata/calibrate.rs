@@ -14,7 +14,9 @@
 //! kept as the scenario has them). No outage is scheduled
 //! (`gnss.outages.length_s = 0`): every epoch is an innovation.
 //!
-//! [`scan`] runs the values in ascending order; the best is the smallest
+//! [`scan`] runs the values on up to `threads` workers (each run is
+//! independent: the same numbers for any number of workers) and returns
+//! them in ascending order; the best is the smallest
 //! mean NIS, and where it has a neighbour on each side the vertex of the
 //! parabola through the three ([`parabola_vertex`]) refines it between the
 //! grid's values. The key must be a number of the scenario (checked once,
@@ -22,6 +24,7 @@
 //! range, the filter diverged) is kept with its error and judged last.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::error::ScenarioError;
 use crate::realdata::LogRunError;
@@ -189,13 +192,18 @@ pub enum ScanError {
 /// not a number of it; a scenario that is not an aided Earth-mode one over
 /// logs (or, judged by velocity, without velocity updates). A value that
 /// makes the scenario invalid or the run fail is recorded in its
-/// [`ScanPoint`] instead; a stop request ends the scan.
+/// [`ScanPoint`] instead; a stop request ends the scan (the error names
+/// the lowest value that was stopped).
+///
+/// The runs share `threads` workers (0: every core); each run is the same
+/// whatever the number of workers.
 pub fn scan(
     path: &Path,
     overrides: &Overrides,
     key: &str,
     values: &[f64],
     judge: Judge,
+    threads: usize,
 ) -> Result<Scan, ScanError> {
     let mut values = values.to_vec();
     if values.is_empty() {
@@ -235,31 +243,38 @@ pub fn scan(
         };
         Scenario::from_file_with(path, &o).map_err(|e| e.to_string())
     };
-    let mut points = Vec::with_capacity(values.len());
-    for &value in &values {
+    let run = |value: f64| -> Result<Result<Innovations, String>, ScanError> {
         let sc = scenario(value);
-        let outcome = match sc.map(|sc| navigate_aided(&sc, AidedOptions::default())) {
-            Ok(Ok(run)) => {
-                let (n, c) = (&run.summary.nis, &run.summary.counts);
-                Ok(Innovations {
-                    position_nis_mean: n.position_mean,
-                    position_inside_95: n.position_inside_95,
-                    velocity_nis_mean: n.velocity_mean,
-                    velocity_inside_95: n.velocity_inside_95,
-                    position_rejected: c.position_rejected,
-                    velocity_rejected: c.velocity_rejected,
-                })
-            }
-            Ok(Err(LogRunError::Interrupted { .. })) => {
-                return Err(ScanError::Interrupted {
-                    key: key.to_owned(),
-                    value,
-                });
-            }
-            Ok(Err(e)) => Err(e.to_string()),
-            Err(e) => Err(e),
-        };
-        points.push(ScanPoint { value, outcome });
+        Ok(
+            match sc.map(|sc| navigate_aided(&sc, AidedOptions::default())) {
+                Ok(Ok(run)) => {
+                    let (n, c) = (&run.summary.nis, &run.summary.counts);
+                    Ok(Innovations {
+                        position_nis_mean: n.position_mean,
+                        position_inside_95: n.position_inside_95,
+                        velocity_nis_mean: n.velocity_mean,
+                        velocity_inside_95: n.velocity_inside_95,
+                        position_rejected: c.position_rejected,
+                        velocity_rejected: c.velocity_rejected,
+                    })
+                }
+                Ok(Err(LogRunError::Interrupted { .. })) => {
+                    return Err(ScanError::Interrupted {
+                        key: key.to_owned(),
+                        value,
+                    });
+                }
+                Ok(Err(e)) => Err(e.to_string()),
+                Err(e) => Err(e),
+            },
+        )
+    };
+    let mut points = Vec::with_capacity(values.len());
+    for (value, outcome) in values.iter().zip(run_all(&values, threads, run)) {
+        points.push(ScanPoint {
+            value: *value,
+            outcome: outcome?,
+        });
     }
     let judged = |p: &ScanPoint| p.outcome.as_ref().map_or(f64::NAN, |i| i.judged(judge));
     let best = points
@@ -285,6 +300,42 @@ pub fn scan(
         refined,
         current,
     })
+}
+
+/// `run` of every value on up to `threads` workers (0: every core), the
+/// results in the values' order whatever the number of workers.
+fn run_all<T: Send>(values: &[f64], threads: usize, run: impl Fn(f64) -> T + Sync) -> Vec<T> {
+    let threads = match threads {
+        0 => std::thread::available_parallelism().map_or(1, usize::from),
+        t => t,
+    }
+    .clamp(1, values.len().max(1));
+    let next = AtomicUsize::new(0);
+    let mut out: Vec<Option<T>> = std::iter::repeat_with(|| None).take(values.len()).collect();
+    std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(&v) = values.get(i) else { break };
+                        mine.push((i, run(v)));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        for w in workers {
+            let done = w.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+            for (i, r) in done {
+                out[i] = Some(r);
+            }
+        }
+    });
+    out.into_iter()
+        .map(|r| r.expect("every value was claimed by a worker"))
+        .collect()
 }
 
 /// The value at a dotted key of a TOML table.
