@@ -242,8 +242,8 @@ pub(crate) enum Command {
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
-        /// Runs side by side, 0 for all cores (each run is the same whatever
-        /// the number).
+        /// Worker threads, 0 for all cores (the default); the numbers do not
+        /// depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Set a scenario value, KEY=VALUE with VALUE as TOML (`0.1`,

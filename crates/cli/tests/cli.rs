@@ -1293,6 +1293,38 @@ fn a_signal_stops_the_run_and_keeps_the_previous_result() {
 
 #[cfg(unix)]
 #[test]
+fn a_signal_stops_a_calibration_and_writes_nothing() {
+    let d = tmp("signal-calibrate");
+    let out = d.join("c");
+    // 401 runs over the drive: far longer than the signal's delay.
+    let child = sins()
+        .args([
+            "calibrate",
+            &repo("configs/real/drive_0708.toml"),
+            "--values=-0.4:0:0.001",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let k = Command::new("kill")
+        .args(["-INT".to_owned(), child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(o.stdout.is_empty());
+    assert!(entries(&d).is_empty(), "{:?}", entries(&d));
+}
+
+#[cfg(unix)]
+#[test]
 fn endless_inputs_are_refused_at_their_stated_limit() {
     let d = tmp("endless");
     let base = write(&d, "b.toml", "base = \"/dev/zero\"\n");

@@ -243,7 +243,16 @@ pub fn scan(
         };
         Scenario::from_file_with(path, &o).map_err(|e| e.to_string())
     };
+    let interrupted = |value: f64| ScanError::Interrupted {
+        key: key.to_owned(),
+        value,
+    };
     let run = |value: f64| -> Result<Result<Innovations, String>, ScanError> {
+        // After a stop request no further value starts (a run reads its
+        // logs before its own first check).
+        if crate::stop::requested() {
+            return Err(interrupted(value));
+        }
         let sc = scenario(value);
         Ok(
             match sc.map(|sc| navigate_aided(&sc, AidedOptions::default())) {
@@ -258,12 +267,7 @@ pub fn scan(
                         velocity_rejected: c.velocity_rejected,
                     })
                 }
-                Ok(Err(LogRunError::Interrupted { .. })) => {
-                    return Err(ScanError::Interrupted {
-                        key: key.to_owned(),
-                        value,
-                    });
-                }
+                Ok(Err(LogRunError::Interrupted { .. })) => return Err(interrupted(value)),
                 Ok(Err(e)) => Err(e.to_string()),
                 Err(e) => Err(e),
             },
