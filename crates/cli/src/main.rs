@@ -228,10 +228,7 @@ fn check_cmd(scenario: &std::path::Path, explain: bool, set: &[String]) -> ExitC
                 );
                 return ExitCode::SUCCESS;
             }
-            let threads = match sc.threads() {
-                0 => std::thread::available_parallelism().map_or(1, |n| n.get() as u64),
-                t => t,
-            };
+            let threads = sins_experiment::worker_threads(sc.threads());
             eprintln!(
                 "{}: {} steps per realisation × {} realisations = {:.3e} realisation-steps \
              (limits.max_work = {:.3e}); run needs at most about {:.0} MiB on {threads} \
@@ -241,7 +238,7 @@ fn check_cmd(scenario: &std::path::Path, explain: bool, set: &[String]) -> ExitC
                 sc.runs(),
                 sc.work(),
                 sc.spec().limits.max_work,
-                sc.run_memory(threads) / 1_048_576.0
+                sc.run_memory(threads as u64) / 1_048_576.0
             );
             ExitCode::SUCCESS
         }

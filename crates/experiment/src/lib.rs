@@ -47,3 +47,18 @@ pub use monte_carlo::{
     Silent, StepRecord, implementation, realisation_rng, run,
 };
 pub use scenario::{EarthSettings, GnssSettings, NoisePath, Overrides, Scenario, TruthMode};
+
+/// The workers a `threads` setting asks for: 0 is every core the system
+/// reports (1 where it reports none), any other number itself.
+///
+/// ```
+/// assert_eq!(sins_experiment::worker_threads(3), 3);
+/// assert!(sins_experiment::worker_threads(0) >= 1);
+/// ```
+#[must_use]
+pub fn worker_threads(threads: u64) -> usize {
+    match threads {
+        0 => std::thread::available_parallelism().map_or(1, usize::from),
+        t => usize::try_from(t).unwrap_or(usize::MAX),
+    }
+}

@@ -97,10 +97,7 @@ pub(crate) fn settings(sc: &Scenario, opts: RunOptions) -> Result<Settings, RunE
             f.kind.name()
         )));
     }
-    let threads = match opts.threads.unwrap_or(sc.threads()) {
-        0 => std::thread::available_parallelism().map_or(1, usize::from),
-        t => usize::try_from(t).unwrap_or(usize::MAX),
-    };
+    let threads = crate::worker_threads(opts.threads.unwrap_or(sc.threads()));
     Ok(Settings {
         runs: opts.runs.unwrap_or(sc.runs()).max(1),
         seed: opts.seed.unwrap_or(sc.seed()),

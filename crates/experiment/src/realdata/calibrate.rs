@@ -309,14 +309,9 @@ pub fn scan(
 /// `run` of every value on up to `threads` workers (0: every core), the
 /// results in the values' order whatever the number of workers.
 fn run_all<T: Send>(values: &[f64], threads: usize, run: impl Fn(f64) -> T + Sync) -> Vec<T> {
-    let threads = match threads {
-        0 => std::thread::available_parallelism().map_or(1, usize::from),
-        t => t,
-    }
-    .clamp(1, values.len().max(1));
+    let threads = crate::worker_threads(threads as u64).clamp(1, values.len().max(1));
     let next = AtomicUsize::new(0);
-    let mut out: Vec<Option<T>> = std::iter::repeat_with(|| None).take(values.len()).collect();
-    std::thread::scope(|s| {
+    let mut done: Vec<(usize, T)> = std::thread::scope(|s| {
         let workers: Vec<_> = (0..threads)
             .map(|_| {
                 s.spawn(|| {
@@ -330,16 +325,13 @@ fn run_all<T: Send>(values: &[f64], threads: usize, run: impl Fn(f64) -> T + Syn
                 })
             })
             .collect();
-        for w in workers {
-            let done = w.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-            for (i, r) in done {
-                out[i] = Some(r);
-            }
-        }
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
     });
-    out.into_iter()
-        .map(|r| r.expect("every value was claimed by a worker"))
-        .collect()
+    done.sort_unstable_by_key(|&(i, _)| i);
+    done.into_iter().map(|(_, r)| r).collect()
 }
 
 /// The value at a dotted key of a TOML table.
